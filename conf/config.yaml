@@ -1,0 +1,30 @@
+# loco top-level config. Choose an algorithm with `+algo=<name>` (see conf/algo/).
+defaults:
+  - env: gym
+  - buffer: plain
+  - collector: sync
+  - logger: csv
+  - _self_
+
+seed: 0
+device: auto              # cpu | cuda | cuda:N | auto (cuda when available)
+num_threads: 1            # torch intra-op threads (null: torch's default); 1 avoids
+                          # oversubscribing cores shared with env stepping and collectors
+total_frames: 20000       # environment frames to collect in total
+frames_per_batch: 200     # frames per collector batch (one metrics row each)
+eval_every: 5000          # frames between deterministic evaluations (0: never)
+eval_episodes: 5
+checkpoint_every: 5000    # frames between checkpoints (0: only at the end)
+resume: null              # path of a run folder to continue
+checkpoint:
+  buffer: false           # also save the replay buffer (large; needed for exact off-policy resume)
+progress: true            # tqdm progress bar
+
+hydra:
+  run:
+    dir: ${loco_run_dir:${resume},runs/${oc.select:algo.name,none}/${now:%Y-%m-%d_%H-%M-%S}}
+  sweep:
+    dir: multirun/${oc.select:algo.name,none}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

@@ -1,0 +1,2 @@
+# metrics.csv and eval.csv in the run folder.
+backends: [csv]

@@ -1,0 +1,2 @@
+# No metric files (progress bar only); checkpoints are still written.
+backends: []

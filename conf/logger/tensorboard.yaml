@@ -1,0 +1,2 @@
+# CSV plus TensorBoard event files under <run>/tensorboard.
+backends: [csv, tensorboard]

@@ -1,0 +1,101 @@
+"""DDPG recipe: TorchRL `DDPGLoss` with Gaussian or Ornstein-Uhlenbeck exploration.
+
+Lillicrap et al. 2016; the reference that `ddpg_coord` (paper 004) extends.
+"""
+
+from __future__ import annotations
+
+import torch
+from omegaconf import DictConfig
+from tensordict.nn import TensorDictSequential
+from torch import nn
+from torchrl.modules import AdditiveGaussianModule, OrnsteinUhlenbeckProcessModule
+from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+
+from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
+from loco.buffers import make_buffer
+from loco.loop.run import Run
+from loco.models.heads import deterministic_actor, q_critic
+
+
+def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
+    a, spec = cfg.algo, action_spec(env)
+    return {
+        "actor": deterministic_actor(obs_dim(env), spec, a.hidden, a.activation),
+        "qvalue": q_critic(obs_dim(env), spec.shape[-1], a.hidden, a.activation),
+    }
+
+
+def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
+    return modules["actor"]
+
+
+def make_exploration(cfg: DictConfig, env, device: torch.device) -> nn.Module:
+    """Additive Gaussian or OU noise whose scale anneals over `annealing_frames`."""
+    e, spec = cfg.algo.exploration, action_spec(env)
+    if e.kind == "gaussian":
+        return AdditiveGaussianModule(
+            spec=spec, sigma_init=float(e.sigma_init), sigma_end=float(e.sigma_end),
+            annealing_num_steps=int(e.annealing_frames), device=device,
+        )
+    if e.kind == "ou":
+        return OrnsteinUhlenbeckProcessModule(
+            spec=spec, eps_init=1.0, eps_end=float(e.sigma_end) / float(e.sigma_init),
+            annealing_num_steps=int(e.annealing_frames), theta=float(e.ou_theta),
+            sigma=float(e.sigma_init), device=device,
+        )
+    raise ValueError(f"algo.exploration.kind={e.kind!r}: choose gaussian or ou.")
+
+
+def make_loss(cfg: DictConfig, modules: dict[str, nn.Module]) -> DDPGLoss:
+    """DDPGLoss with target actor and critic, TD(0) targets at `algo.gamma`."""
+    loss = DDPGLoss(
+        modules["actor"], modules["qvalue"], loss_function=cfg.algo.loss_function,
+        delay_actor=True, delay_value=True,
+    )
+    loss.make_value_estimator(ValueEstimators.TD0, gamma=float(cfg.algo.gamma))
+    return loss
+
+
+def make_optimisers(cfg: DictConfig, loss: DDPGLoss) -> dict[str, torch.optim.Optimizer]:
+    a = cfg.algo
+    return {
+        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": torch.optim.Adam(loss.value_network_params.flatten_keys().values(), a.lr_critic),
+    }
+
+
+def train(cfg: DictConfig, run: Run) -> None:
+    env = run.make_env()
+    modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
+    explore = make_exploration(cfg, env, run.device)
+    env.close()
+    loss = make_loss(cfg, modules).to(run.device)
+    target = SoftUpdate(loss, tau=float(cfg.algo.tau))
+    optims = make_optimisers(cfg, loss)
+    buffer = make_buffer(cfg.buffer, run.device)
+    run.track({**modules, "explore": explore, "loss": loss}, optims, modules["actor"], buffer)
+
+    updates_per_batch = max(1, round(cfg.frames_per_batch * cfg.algo.utd_ratio))
+    random_frames = int(cfg.collector.init_random_frames)
+    collector = run.collector(TensorDictSequential(modules["actor"], explore), random_frames)
+    for batch in collector:
+        run.check(batch)
+        buffer.extend(batch.reshape(-1))
+        explore.step(batch.numel())
+        logs = []
+        if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
+            for _ in range(updates_per_batch):
+                loss_td = loss(buffer.sample())
+                logs.append(optimiser_step(loss_td, optims.values(), run))
+                target.step()
+        collector.update_policy_weights_()
+        run.record(batch, mean_scalars(logs), updates=len(logs), sigma=_noise_scale(explore))
+    collector.shutdown()
+
+
+def _noise_scale(explore: nn.Module) -> float:
+    scale = getattr(explore, "sigma", None)
+    if scale is None:
+        scale = getattr(explore, "eps", torch.tensor(float("nan")))
+    return float(scale)

@@ -1,0 +1,35 @@
+"""Environment factory: `make_env(env_cfg)` builds the TorchRL env named by `env.factory`.
+
+Every factory takes the env config, a seed and an optional `env_state` (the state dict of
+the env's transforms, e.g. observation-normalisation statistics, so that worker processes
+and resumed runs use the same statistics) and returns a TorchRL `EnvBase`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+from torchrl.envs import EnvBase
+
+from loco.imports import import_object
+
+
+def make_env(
+    env_cfg: DictConfig | Mapping[str, Any],
+    seed: int | None = None,
+    env_state: Mapping[str, Any] | None = None,
+) -> EnvBase:
+    """Build the env described by `env_cfg` (its `factory` key names the builder)."""
+    cfg = OmegaConf.create(dict(env_cfg)) if not isinstance(env_cfg, DictConfig) else env_cfg
+    if "factory" not in cfg:
+        raise KeyError("env config has no `factory` key (e.g. loco.envs.gym:make_gym_env).")
+    factory = import_object(cfg.factory)
+    return factory(cfg, seed=seed, env_state=env_state)
+
+
+def env_state(env: EnvBase) -> dict[str, Any]:
+    """The transform state to ship to workers and checkpoints (empty without transforms)."""
+    transform = getattr(env, "transform", None)
+    return dict(transform.state_dict()) if transform is not None else {}

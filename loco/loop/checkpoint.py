@@ -1,0 +1,83 @@
+"""Checkpoints: one file of plain tensors and containers, written atomically, loaded safely.
+
+A checkpoint holds module and optimiser state dicts, RNG states, counters, the env's
+transform state, and the config it was made with; the replay buffer (optional) goes to a
+sibling folder via TorchRL's `ReplayBuffer.dumps`. Everything loads with
+`torch.load(weights_only=True)`.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+FORMAT = 1
+
+
+def save_file(payload: dict[str, Any], path: Path) -> None:
+    """torch.save to a temp file, then rename: a kill never leaves a half-written checkpoint."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+
+
+def load_file(path: Path) -> dict[str, Any]:
+    """Load a checkpoint with the safe unpickler (tensors and plain containers only)."""
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    payload = torch.load(path, map_location="cpu", weights_only=True)
+    if not isinstance(payload, dict) or payload.get("loco_checkpoint") != FORMAT:
+        raise ValueError(f"{path} is not a loco checkpoint (format {FORMAT}).")
+    return payload
+
+
+def rng_state() -> dict[str, Any]:
+    """torch, CUDA, numpy and python RNG states as safe-loadable values."""
+    kind, keys, pos, has_gauss, cached = np.random.get_state()
+    state = {
+        "torch": torch.get_rng_state(),
+        "numpy": [kind, torch.from_numpy(keys.astype(np.int64)), pos, has_gauss, cached],
+        "python": random.getstate(),
+    }
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    torch.set_rng_state(state["torch"])
+    kind, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((kind, keys.numpy().astype(np.uint32), pos, has_gauss, cached))
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def save_buffer(buffer: Any, ckpt_dir: Path, frames: int) -> str:
+    """Dump a TorchRL replay buffer to `ckpt_dir/buffer_<frames>`; returns the folder name.
+
+    The checkpoint file written afterwards names this folder, so a kill between the two
+    leaves the previous checkpoint and its own buffer intact.
+    """
+    name = f"buffer_{frames:012d}"
+    tmp = ckpt_dir / (name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    buffer.dumps(tmp)
+    shutil.rmtree(ckpt_dir / name, ignore_errors=True)
+    os.replace(tmp, ckpt_dir / name)
+    return name
+
+
+def prune_buffers(ckpt_dir: Path, keep: set[str]) -> None:
+    """Delete buffer folders no checkpoint refers to any more."""
+    for folder in ckpt_dir.glob("buffer_*"):
+        if folder.name not in keep:
+            shutil.rmtree(folder, ignore_errors=True)

@@ -1,0 +1,133 @@
+"""Config helpers: Hydra resolvers, the list of algorithms, resume-time config checks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from loco.paths import conf_dir
+
+# Keys a resumed run may change; everything else must match the run it continues.
+RESUMABLE_KEYS = (
+    "resume",
+    "total_frames",
+    "device",
+    "eval_every",
+    "eval_episodes",
+    "checkpoint_every",
+    "checkpoint",
+    "logger",
+    "progress",
+    "num_threads",
+)
+
+
+class ConfigMismatchError(ValueError):
+    """A checkpoint or run folder was made with a config that differs from the current one."""
+
+
+def register_resolvers() -> None:
+    """`${loco_run_dir:resume,default}`: a resumed run writes into the folder it continues."""
+    if not OmegaConf.has_resolver("loco_run_dir"):
+        OmegaConf.register_new_resolver(
+            "loco_run_dir", lambda resume, default: str(resume) if resume else default
+        )
+
+
+def available_algos() -> list[str]:
+    """Algorithm names, one per file in conf/algo/."""
+    return sorted(p.stem for p in (conf_dir() / "algo").glob("*.yaml"))
+
+
+def resolve_device(name: str) -> torch.device:
+    """`auto` picks CUDA when available; anything else is passed to torch.device."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    device = torch.device(name)
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device={name!r} but CUDA is not available here; use device=cpu or auto.")
+    return device
+
+
+def flatten(cfg: DictConfig | dict, prefix: str = "") -> dict[str, Any]:
+    """Dotted key -> leaf value, for diffing two configs."""
+    data = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        dotted = f"{prefix}{key}"
+        if isinstance(value, dict) and value:
+            out.update(flatten(value, dotted + "."))
+        else:
+            out[dotted] = value
+    return out
+
+
+def config_diff(old: DictConfig | dict, new: DictConfig | dict) -> list[str]:
+    """Human-readable differences between two configs, ignoring RESUMABLE_KEYS."""
+
+    def keep(key: str) -> bool:
+        return not any(key == k or key.startswith(k + ".") for k in RESUMABLE_KEYS)
+
+    a, b = flatten(old), flatten(new)
+    lines = []
+    for key in sorted(set(a) | set(b)):
+        if keep(key) and a.get(key, "<missing>") != b.get(key, "<missing>"):
+            lines.append(f"{key}: {a.get(key, '<missing>')!r} -> {b.get(key, '<missing>')!r}")
+    return lines
+
+
+def check_same_config(old: DictConfig | dict, new: DictConfig | dict, what: str) -> None:
+    """Raise ConfigMismatchError naming every differing key."""
+    diff = config_diff(old, new)
+    if diff:
+        raise ConfigMismatchError(
+            f"{what} was made with a different config; differing keys:\n  "
+            + "\n  ".join(diff)
+            + "\nStart a new run, or resume with the original settings "
+            f"(only {', '.join(RESUMABLE_KEYS[1:])} may change)."
+        )
+
+
+def _task_overrides() -> list[str]:
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        return list(HydraConfig.get().overrides.task)
+    except Exception:  # not running under Hydra
+        return []
+
+
+def prepare_config(cfg: DictConfig) -> DictConfig:
+    """Return the config a run uses; on resume, the saved one (checked against overrides)."""
+    if not cfg.get("resume"):
+        if "algo" not in cfg:
+            raise SystemExit("loco.train: no algorithm chosen; pass +algo=<name>.")
+        return cfg
+    run_dir = Path(cfg.resume)
+    saved_path = run_dir / "config.yaml"
+    if not saved_path.is_file():
+        raise FileNotFoundError(
+            f"resume={run_dir}: no config.yaml there, so it is not a loco run folder. "
+            "Pass the folder a previous `python -m loco.train` wrote (see its runs/ path)."
+        )
+    saved = OmegaConf.load(saved_path)
+    if "algo" in cfg:
+        check_same_config(saved, cfg, f"run folder {run_dir}")
+        merged = cfg
+    else:
+        # Only the keys typed on this command line apply on top of the saved config.
+        keys = {o.lstrip("+~").split("=")[0].split(".")[0] for o in _task_overrides()}
+        bad = sorted(k for k in keys if k not in RESUMABLE_KEYS)
+        if bad:
+            raise ConfigMismatchError(
+                f"on resume only {', '.join(RESUMABLE_KEYS)} may change; got {bad}. "
+                "Start a new run to change them."
+            )
+        merged = saved
+        for key in keys:
+            merged[key] = cfg[key]
+    merged.resume = str(run_dir)
+    return merged

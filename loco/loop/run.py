@@ -1,0 +1,280 @@
+"""A run: one folder with its config, metrics, checkpoints and evaluations.
+
+`Run` is the shared state a recipe reports to: it counts frames and updates, writes the
+metrics row of each collector batch, evaluates and checkpoints on schedule, and restores
+all of it on `resume=<run dir>`. Recipes own their modules and their update step.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import random
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import EnvBase
+from tqdm import tqdm
+
+from loco.envs import env_state as get_env_state
+from loco.envs import make_env
+from loco.imports import import_object
+from loco.loop import checkpoint as ckpt
+from loco.loop.collectors import make_collector
+from loco.loop.config import check_same_config, resolve_device
+from loco.loop.evaluation import evaluate_policy
+from loco.loop.guards import check_batch_finite
+from loco.loop.metrics import Metrics
+
+
+def _crossed(before: int, after: int, every: int) -> bool:
+    return every > 0 and after // every > before // every
+
+
+@dataclass
+class Run:
+    """Counters, schedule and persistence of one training run (see module docstring)."""
+
+    cfg: DictConfig
+    dir: Path
+    device: torch.device
+    frames: int = 0
+    updates: int = 0
+    wall_time: float = 0.0
+    best_return: float = -math.inf
+    env_state: dict[str, Any] = field(default_factory=dict)
+    modules: dict[str, torch.nn.Module] = field(default_factory=dict)
+    optims: dict[str, torch.optim.Optimizer] = field(default_factory=dict)
+    buffer: Any = None
+    eval_policy: TensorDictModuleBase | None = None
+    metrics: Metrics | None = None
+    _payload: dict[str, Any] | None = None
+    _eval_env: EnvBase | None = None
+    _recent_return: float = math.nan
+    _clock: float = field(default_factory=time.perf_counter)
+
+    # ---- setup -------------------------------------------------------------------------
+    @classmethod
+    def open(cls, cfg: DictConfig, run_dir: Path) -> Run:
+        """Create the folder (fresh run) or read its last checkpoint (resume)."""
+        run = cls(cfg=cfg, dir=Path(run_dir), device=resolve_device(cfg.device))
+        if cfg.get("num_threads"):
+            torch.set_num_threads(int(cfg.num_threads))
+        run.dir.mkdir(parents=True, exist_ok=True)
+        last = run.ckpt_dir / "last.pt"
+        if cfg.get("resume") and last.is_file():
+            payload = ckpt.load_file(last)
+            check_same_config(OmegaConf.create(payload["config"]), cfg, f"checkpoint {last}")
+            run._payload = payload
+            run.frames, run.updates = int(payload["frames"]), int(payload["updates"])
+            run.wall_time = float(payload["wall_time"])
+            run.best_return = float(payload["best_return"])
+            run.env_state = dict(payload["env_state"])
+        else:
+            torch.manual_seed(int(cfg.seed))
+            np.random.seed(int(cfg.seed))
+            random.seed(int(cfg.seed))
+        OmegaConf.save(cfg, run.dir / "config.yaml", resolve=True)
+        run.metrics = Metrics(run.dir, cfg.logger.backends, cfg.logger)
+        # Rows past the checkpoint were written after it; the resumed run writes them again.
+        run.metrics.truncate_after(run.frames)
+        return run
+
+    @property
+    def ckpt_dir(self) -> Path:
+        return self.dir / "checkpoints"
+
+    @property
+    def resumed(self) -> bool:
+        return self._payload is not None
+
+    def env_fn(self, seed_offset: int = 0) -> functools.partial:
+        """Picklable env factory for collectors (worker processes build their own env)."""
+        env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
+        seed = int(self.cfg.seed) + seed_offset + self.frames
+        return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
+
+    def make_env(self, seed_offset: int = 0) -> EnvBase:
+        """Build an env in this process; the first call fixes the env's transform state."""
+        env = self.env_fn(seed_offset)()
+        if not self.env_state:
+            self.env_state = get_env_state(env)
+        return env
+
+    def track(
+        self,
+        modules: Mapping[str, torch.nn.Module],
+        optims: Mapping[str, torch.optim.Optimizer],
+        eval_policy: TensorDictModuleBase,
+        buffer: Any = None,
+    ) -> None:
+        """Register what a checkpoint holds; on resume, load it all back now."""
+        self.modules, self.optims = dict(modules), dict(optims)
+        self.eval_policy, self.buffer = eval_policy, buffer
+        if self._payload is None:
+            return
+        p = self._payload
+        _load_named(self.modules, p["modules"], "module")
+        _load_named(self.optims, p["optims"], "optimiser")
+        ckpt.set_rng_state(p["rng"])
+        if buffer is not None and p.get("buffer_dir"):
+            buffer.loads(self.ckpt_dir / p["buffer_dir"])
+
+    def collector(self, policy: TensorDictModuleBase, random_frames: int = 0):
+        self._clock = time.perf_counter()
+        return make_collector(
+            self.cfg, self.env_fn(), policy, self.frames, self.device, random_frames
+        )
+
+    @property
+    def done(self) -> bool:
+        return self.frames >= int(self.cfg.total_frames)
+
+    # ---- per batch ---------------------------------------------------------------------
+    def check(self, batch: TensorDictBase) -> None:
+        """Refuse a batch with NaN/inf before it reaches any buffer."""
+        check_batch_finite(batch, self.frames + batch.numel())
+
+    def record(
+        self,
+        batch: TensorDictBase,
+        losses: Mapping[str, float] | None = None,
+        updates: int = 0,
+        **extra: float,
+    ) -> None:
+        """Count the batch, write its metrics row, then evaluate/checkpoint if due."""
+        before = self.frames
+        self.frames += batch.numel()
+        self.updates += updates
+        now = time.perf_counter()
+        elapsed, self._clock = now - self._clock, now
+        self.wall_time += elapsed
+        row: dict[str, Any] = {
+            "frames": self.frames,
+            "updates": self.updates,
+            "wall_time": round(self.wall_time, 3),
+            "fps": batch.numel() / max(elapsed, 1e-9),
+        }
+        row.update(_episode_stats(batch))
+        if not math.isnan(row["episode_return"]):
+            self._recent_return = row["episode_return"]
+        row.update({k: float(v) for k, v in (losses or {}).items()})
+        row.update({k: float(v) for k, v in extra.items()})
+        self.metrics.log_train(row)
+        self._progress(row)
+        every_eval, every_ckpt = int(self.cfg.eval_every), int(self.cfg.checkpoint_every)
+        if _crossed(before, self.frames, every_eval) or (self.done and every_eval > 0):
+            self.evaluate()
+        if _crossed(before, self.frames, every_ckpt) or self.done:
+            self.save()
+        self._clock = time.perf_counter()  # eval/checkpoint time is not counted as fps
+
+    def _progress(self, row: Mapping[str, Any]) -> None:
+        if not self.cfg.get("progress", True):
+            return
+        if not hasattr(self, "_bar"):
+            self._bar = tqdm(
+                total=int(self.cfg.total_frames), initial=int(row["frames"]),
+                unit="frame", dynamic_ncols=True,
+            )
+        self._bar.n = int(row["frames"])
+        self._bar.set_postfix(fps=f"{row['fps']:.0f}", ret=f"{self._recent_return:.1f}")
+
+    # ---- evaluation and checkpoints ----------------------------------------------------
+    def evaluate(self) -> dict[str, float]:
+        if self._eval_env is None:
+            self._eval_env = self.make_env(seed_offset=1_000_003)
+        result = evaluate_policy(
+            self._eval_env, self.eval_policy, int(self.cfg.eval_episodes), _max_steps(self.cfg)
+        )
+        self.metrics.log_eval({"frames": self.frames, **result})
+        if result["eval_return"] > self.best_return:
+            self.best_return = result["eval_return"]
+            ckpt.save_file(self._payload_now(with_training_state=False), self.ckpt_dir / "best.pt")
+        return result
+
+    def _payload_now(self, with_training_state: bool = True) -> dict[str, Any]:
+        payload: dict[str, Any] = {
+            "loco_checkpoint": ckpt.FORMAT,
+            "config": OmegaConf.to_container(self.cfg, resolve=True),
+            "frames": self.frames,
+            "updates": self.updates,
+            "wall_time": self.wall_time,
+            "best_return": self.best_return,
+            "env_state": self.env_state,
+            "modules": {k: m.state_dict() for k, m in self.modules.items()},
+        }
+        if with_training_state:
+            payload["optims"] = {k: o.state_dict() for k, o in self.optims.items()}
+            payload["rng"] = ckpt.rng_state()
+        return payload
+
+    def save(self) -> Path:
+        """Write checkpoints/last.pt (and the replay buffer when checkpoint.buffer=true)."""
+        payload = self._payload_now()
+        keep: set[str] = set()
+        if self.buffer is not None and self.cfg.checkpoint.get("buffer", False):
+            payload["buffer_dir"] = ckpt.save_buffer(self.buffer, self.ckpt_dir, self.frames)
+            keep.add(payload["buffer_dir"])
+        path = self.ckpt_dir / "last.pt"
+        ckpt.save_file(payload, path)
+        ckpt.prune_buffers(self.ckpt_dir, keep)
+        return path
+
+    def close(self) -> None:
+        if hasattr(self, "_bar"):
+            self._bar.close()
+        if getattr(self, "metrics", None) is not None:
+            self.metrics.close()
+        if self._eval_env is not None and not self._eval_env.is_closed:
+            self._eval_env.close()
+
+
+def _load_named(targets: Mapping[str, Any], states: Mapping[str, Any], what: str) -> None:
+    missing = sorted(set(targets) - set(states))
+    if missing:
+        raise KeyError(
+            f"checkpoint has no {what} state for {missing}; it comes from another recipe."
+        )
+    for name, target in targets.items():
+        target.load_state_dict(states[name])
+
+
+def _max_steps(cfg: DictConfig) -> int:
+    return int(cfg.env.get("max_episode_steps") or 100_000)
+
+
+def _episode_stats(batch: TensorDictBase) -> dict[str, float]:
+    """Mean return/length of the episodes that ended in this batch (NaN when none did)."""
+    nxt = batch["next"]
+    done = nxt["done"]
+    mask = done.reshape(done.shape[: batch.ndim])
+    count = int(mask.sum())
+    if count == 0:
+        return {"episode_return": math.nan, "episode_length": math.nan, "episodes": 0}
+    ret = nxt["episode_reward"][mask].reshape(count, -1).sum(-1)
+    out = {"episode_return": float(ret.mean()), "episodes": count}
+    steps = nxt.get("step_count", None)
+    out["episode_length"] = float(steps[mask].float().mean()) if steps is not None else math.nan
+    return out
+
+
+def run_recipe(cfg: DictConfig) -> Run:
+    """Open the run folder Hydra chose and hand it to `algo.recipe`'s `train(cfg, run)`."""
+    from hydra.core.hydra_config import HydraConfig
+
+    recipe = import_object(cfg.algo.recipe)
+    run = Run.open(cfg, Path(HydraConfig.get().runtime.output_dir))
+    try:
+        recipe.train(cfg, run)
+    finally:
+        run.close()
+    return run

@@ -1,0 +1,53 @@
+"""Shared test helpers: compose loco configs in-process and run a recipe into a folder."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import DictConfig
+
+from loco.imports import import_object
+from loco.loop.config import register_resolvers
+from loco.loop.run import Run
+from loco.paths import conf_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+register_resolvers()
+
+# Small, fast settings shared by tests that train for real.
+FAST = ["progress=false", "eval_episodes=2", "algo.hidden=[32,32]"]
+
+
+def make_cfg(*overrides: str) -> DictConfig:
+    """Compose conf/config.yaml with overrides, exactly as `python -m loco.train` would."""
+    with initialize_config_dir(str(conf_dir()), version_base="1.3"):
+        return compose("config", overrides=list(overrides))
+
+
+def train_in_process(cfg: DictConfig, run_dir: Path) -> Run:
+    """Run `cfg.algo.recipe` into `run_dir` without Hydra's job machinery."""
+    run = Run.open(cfg, run_dir)
+    try:
+        import_object(cfg.algo.recipe).train(cfg, run)
+    finally:
+        run.close()
+    return run
+
+
+def loco_cli(module: str, *args: str, cwd: Path | None = None, timeout: float = 300, **kw):
+    """Run `python -m <module> args...` and return the CompletedProcess (text output)."""
+    env = {**os.environ, "PYTHONWARNINGS": "ignore", "WANDB_MODE": "offline"}
+    return subprocess.run(
+        [sys.executable, "-m", module, *args], cwd=cwd or ROOT, env=env, text=True,
+        capture_output=True, timeout=timeout, **kw,
+    )
+
+
+@pytest.fixture
+def tmp_run(tmp_path: Path) -> Path:
+    return tmp_path / "run"

@@ -1,0 +1,268 @@
+"""The generated musculoskeletal bodies in assets/models/ (issue 3).
+
+Checks compile, mass, segment lengths, moment-arm signs and magnitudes (against the
+OpenSim path geometry, committed in assets/models/reference/osim_moment_arms.json and
+recomputed from the .osim when ../shared/reference/osim is present), muscle operating
+lengths, passive and excited stability, contact sink depth, the amputee's actuators and
+the bring-your-own-body loader.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from loco.assets_build import terrain, validate
+from loco.envs.body import BodySpecError, foot_grf, load_body, scale_muscle_strength
+
+REPO = Path(__file__).resolve().parents[1]
+MODELS = REPO / "assets/models"
+OSIM_DIR = REPO.parent / "shared/reference/osim"
+BODIES = ["gait14dof22musc", "gait14dof22musc_planar", "transfemoral_amputee"]
+SCENES = [f"{b}{s}.xml" for b in BODIES for s in ("", "_uneven")]
+# From gait14dof22musc_20170320.osim: sum of body masses; joint-centre distances at the
+# default pose (hip offset, femur length incl. the knee spline at 0, tibia, lumbar offset).
+OSIM_MASS = 75.1646
+OSIM_SEGMENTS = {"pelvis-hip": 0.127828, "thigh": 0.395846, "shank": 0.43,
+                 "pelvis-lumbar": 0.129548}
+
+
+@pytest.fixture(scope="module")
+def models() -> dict[str, mujoco.MjModel]:
+    return {s: mujoco.MjModel.from_xml_path(str(MODELS / s)) for s in SCENES}
+
+
+@pytest.fixture(scope="module")
+def osim():
+    from loco.assets_build.osim import load_osim
+
+    path = OSIM_DIR / "gait14dof22musc_20170320.osim"
+    if not path.exists():
+        pytest.skip(f"{path} not available")
+    return load_osim(path)
+
+
+def _ctrl_mid(model: mujoco.MjModel, data: mujoco.MjData, level: float = 0.5) -> None:
+    for a in range(model.nu):
+        data.ctrl[a] = level if model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_MUSCLE else 0.0
+
+
+def test_compile_and_timestep(models):
+    for name, m in models.items():
+        n = 0.01 / m.opt.timestep
+        assert abs(n - round(n)) < 1e-9, f"{name}: 10 ms is {n} physics steps"
+        assert m.key("standing") is not None
+
+
+def test_total_mass(models):
+    for b in ("gait14dof22musc", "gait14dof22musc_planar"):
+        mass = models[f"{b}.xml"].body_subtreemass[0]
+        assert abs(mass - OSIM_MASS) / OSIM_MASS < 0.01, (b, mass)
+    amp = models["transfemoral_amputee.xml"].body_subtreemass[0]
+    assert 60.0 < amp < OSIM_MASS, amp  # lighter prosthesis replaces shank + foot
+
+
+def test_segment_lengths(models):
+    for b in ("gait14dof22musc", "gait14dof22musc_planar"):
+        seg = validate.segment_lengths_mj(models[f"{b}.xml"])
+        for key, ref in OSIM_SEGMENTS.items():
+            for k, v in seg.items():
+                if k.startswith(key):
+                    assert abs(v - ref) / ref < 0.01, (b, k, v, ref)
+
+
+def test_segment_lengths_recomputed_from_osim(models, osim):
+    ref = validate.segment_lengths_osim(osim)
+    got = validate.segment_lengths_mj(models["gait14dof22musc.xml"])
+    for k, v in ref.items():
+        assert abs(got[k] - v) / v < 0.01, (k, got[k], v)
+    assert abs(osim.total_mass() - OSIM_MASS) < 1e-3
+
+
+GAIT_RANGE_DEG = {"hip_flexion": (-30, 90), "hip_adduction": (-40, 30),
+                  "knee_angle": (-120, 0), "ankle_angle": (-40, 20)}
+
+
+def test_moment_arm_signs_gait_range(models):
+    """Anatomical signs everywhere in the gait range, no OpenSim needed."""
+    for b in BODIES:
+        m = models[f"{b}.xml"]
+        probe = validate.TendonProbe(m)
+        for a in range(m.nu):
+            if m.actuator_dyntype[a] != mujoco.mjtDyn.mjDYN_MUSCLE:
+                continue
+            t = m.actuator_trnid[a, 0]
+            stem, side = validate.stem_side(m.tendon(t).name)
+            for jstem, sgn in validate.ANATOMY[stem].items():
+                jname = f"{jstem}_{side}"
+                if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jname) < 0:
+                    continue
+                for deg in np.linspace(*GAIT_RANGE_DEG[jstem], 12):
+                    r = probe.moment_arm(t, jname, {jname: np.radians(deg)})
+                    assert r * sgn > 0, f"{b}: {m.tendon(t).name} {jname} {deg:.0f} deg: {r}"
+
+
+def test_moment_arm_signs_full_range_vs_osim(models, osim):
+    for b in BODIES:
+        bad, _ = validate.sign_violations(models[f"{b}.xml"], osim)
+        assert not bad, f"{b}: {bad}"
+
+
+def test_moment_arm_magnitudes_at_neutral(models):
+    ref = json.loads((MODELS / "reference/osim_moment_arms.json").read_text())["neutral"]
+    m = models["gait14dof22musc.xml"]
+    probe = validate.TendonProbe(m)
+    worst = 0.0
+    checked = 0
+    for muscle, arms in ref.items():
+        for joint, r_os in arms.items():
+            if abs(r_os) < 0.005:  # secondary actions below 5 mm: reported, not tested
+                continue
+            r = probe.moment_arm(m.tendon(muscle).id, joint, {})
+            err = abs(r - r_os) / abs(r_os)
+            worst = max(worst, err)
+            checked += 1
+            assert err <= 0.30, f"{muscle} {joint}: MuJoCo {r:.4f} vs OpenSim {r_os:.4f}"
+    assert checked >= 30 and worst < 0.30
+
+
+def test_reference_table_matches_osim(osim):
+    """The committed OpenSim reference is what the geometry code computes now."""
+    from loco.assets_build.__main__ import reference_table
+
+    ref = json.loads((MODELS / "reference/osim_moment_arms.json").read_text())
+    now = reference_table(OSIM_DIR)
+    for muscle, arms in ref["neutral"].items():
+        for joint, r in arms.items():
+            assert abs(now["neutral"][muscle][joint] - r) < 1e-9
+
+
+def test_muscle_lengths_within_lmin_lmax(models):
+    for b in BODIES:
+        for name, (lo, hi, lmin, lmax) in validate.normalized_length_extremes(
+                models[f"{b}.xml"], n=4).items():
+            assert lmin < lo and hi < lmax, f"{b}: {name} L in [{lo:.3f}, {hi:.3f}]"
+
+
+def test_passive_model_falls(models):
+    m = models["gait14dof22musc.xml"]
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("standing").id)
+    h0 = d.qpos[m.joint("pelvis_ty").qposadr[0]]
+    for _ in range(int(3.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    assert d.qpos[m.joint("pelvis_ty").qposadr[0]] < h0 - 0.3
+
+
+@pytest.mark.parametrize("scene", ["gait14dof22musc.xml", "gait14dof22musc_planar.xml",
+                                   "transfemoral_amputee.xml", "gait14dof22musc_uneven.xml"])
+def test_mid_excitation_5s_stable(models, scene):
+    m = models[scene]
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("standing").id)
+    _ctrl_mid(m, d)
+    for _ in range(int(5.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
+    assert d.warning.number.sum() == 0, [w for w in d.warning.number]
+    assert np.all(np.abs(d.qvel) < 100)
+
+
+@pytest.mark.parametrize("scene", ["gait14dof22musc.xml", "gait14dof22musc_uneven.xml",
+                                   "transfemoral_amputee.xml"])
+def test_quiet_standing_sink_below_1cm(scene):
+    sink = validate.rigid_standing_sink(str(MODELS / scene))
+    assert 0.0 <= sink < 0.01, sink
+
+
+def test_grf_sensors_carry_body_weight():
+    spec = load_body(MODELS / "gait14dof22musc.xml", MODELS / "bodies/gait14dof22musc.yaml")
+    m = spec.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("standing").id)
+    for _ in range(4):  # 20 ms: contacts engaged, posture not yet collapsed
+        mujoco.mj_step(m, d)
+    weight = m.body_subtreemass[0] * 9.81
+    fz = foot_grf(spec, d, "r")[2] + foot_grf(spec, d, "l")[2]
+    assert 0.5 * weight < fz < 1.5 * weight, (fz, weight)
+    # the contact-summing fallback agrees with the sensor
+    spec.grf_sensors = {}
+    fz2 = foot_grf(spec, d, "r")[2] + foot_grf(spec, d, "l")[2]
+    assert abs(fz2 - fz) < 1e-6 * weight + 1e-6
+    acc = d.sensor("imu_acc").data
+    assert acc.shape == (3,) and np.isfinite(acc).all()
+    assert d.sensor("imu_quat").data.shape == (4,)
+
+
+def test_amputee_actuators(models):
+    m = models["transfemoral_amputee.xml"]
+    muscles = [a for a in range(m.nu) if m.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_MUSCLE]
+    motors = [a for a in range(m.nu) if a not in muscles]
+    assert len(muscles) == 15 and len(motors) == 2
+    left = sorted(m.actuator(a).name for a in muscles if m.actuator(a).name.endswith("_l"))
+    assert left == ["abd_l", "add_l", "glut_max_l", "iliopsoas_l"]
+    for a in motors:
+        assert m.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_FILTER
+        assert m.actuator_dynprm[a, 0] == pytest.approx(0.02)
+        assert tuple(m.actuator_ctrlrange[a]) == (-1.0, 1.0)
+    joints = {m.joint(m.actuator_trnid[a, 0]).name for a in motors}
+    assert joints == {"knee_angle_l", "ankle_angle_l"}
+    assert m.nv == 14
+    # first-order activation: after one tau at u=1 the activation is 1 - 1/e
+    d = mujoco.MjData(m)
+    d.ctrl[motors[0]] = 1.0
+    for _ in range(round(0.02 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    act = d.act[m.actuator_actadr[motors[0]]]
+    assert act == pytest.approx(1 - np.exp(-1), abs=0.06)
+
+
+def test_strength_scaling(models):
+    m = mujoco.MjModel.from_xml_path(str(MODELS / "transfemoral_amputee.xml"))
+    f0 = m.actuator_gainprm[0, 2]
+    scale_muscle_strength(m, 1.5)
+    assert m.actuator_gainprm[0, 2] == pytest.approx(1.5 * f0)
+
+
+def test_uneven_terrain():
+    h = terrain.uneven_heights()
+    x = terrain.X_START + np.arange(h.shape[1]) * terrain.GRID
+    assert h.shape[1] == round(terrain.LENGTH / terrain.GRID) + 1
+    assert h.max() == pytest.approx(1.0) and h.min() == 0.0
+    assert np.all(h[:, x < terrain.START_FLAT_UNTIL] == 0.0)  # flat start area
+    m = mujoco.MjModel.from_xml_path(str(MODELS / "gait14dof22musc_uneven.xml"))
+    assert m.hfield_size[0][2] == pytest.approx(0.006)  # 0.6 cm peaks
+    assert tuple(m.hfield_size[0][:2]) == (4.0, 3.0)  # 8 m x 6 m
+    assert m.geom_friction[m.geom("floor").id][0] == pytest.approx(0.9)
+
+
+def test_body_yamls_load():
+    for b in BODIES:
+        spec = load_body(MODELS / f"{b}.xml", MODELS / f"bodies/{b}.yaml")
+        assert spec.n_actions == spec.model.nu
+        assert len(spec.joint_qpos) == len(spec.joints)
+
+
+def test_bodyspec_reports_every_missing_name():
+    import yaml
+
+    raw = yaml.safe_load((MODELS / "bodies/gait14dof22musc.yaml").read_text())
+    raw["joints"] = raw["joints"] + ["elbow_r"]
+    raw["muscles"] = raw["muscles"] + ["biceps_r"]
+    raw["imu"] = dict(raw["imu"], site="chest_imu")
+    with pytest.raises(BodySpecError) as e:
+        load_body(MODELS / "gait14dof22musc.xml", raw)
+    msg = str(e.value)
+    for name in ("elbow_r", "biceps_r", "chest_imu"):
+        assert name in msg
+    assert "add" in msg  # says what to do
+    raw2 = yaml.safe_load((MODELS / "bodies/transfemoral_amputee.yaml").read_text())
+    raw2["muscles"] = raw2["muscles"] + raw2["motors"][:1]
+    with pytest.raises(BodySpecError, match="move it to 'motors'"):
+        load_body(MODELS / "transfemoral_amputee.xml", raw2)
+    with pytest.raises(BodySpecError, match="missing top-level keys"):
+        load_body(MODELS / "gait14dof22musc.xml", {"name": "x"})

@@ -1,0 +1,68 @@
+"""The Hydra entry point: algo selection, config errors, env id errors, config diffs."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import loco_cli, make_cfg
+from omegaconf import OmegaConf
+
+from loco.envs.gym import check_gym_id
+from loco.loop.config import (
+    ConfigMismatchError,
+    available_algos,
+    check_same_config,
+    config_diff,
+    resolve_device,
+)
+
+
+def test_no_algo_lists_available_algos(tmp_path):
+    proc = loco_cli("loco.train", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "+algo=" in proc.stderr
+    for name in ("sac", "ddpg", "ppo"):
+        assert name in proc.stderr
+    assert not (tmp_path / "runs").exists(), "no run folder for a command that did nothing"
+
+
+def test_algos_are_config_files():
+    assert {"sac", "ddpg", "ppo"} <= set(available_algos())
+
+
+def test_unknown_algo_and_unknown_key_are_named(tmp_path):
+    proc = loco_cli("loco.train", "+algo=nope", cwd=tmp_path)
+    assert proc.returncode != 0 and "algo/nope" in proc.stderr
+    proc = loco_cli("loco.train", "+algo=sac", "total_framez=10", cwd=tmp_path)
+    assert proc.returncode != 0 and "total_framez" in proc.stderr
+
+
+def test_algo_config_sets_top_level_defaults():
+    cfg = make_cfg("+algo=ppo")
+    assert cfg.frames_per_batch == 2048 and cfg.algo.name == "ppo"
+    cfg = make_cfg("+algo=ppo", "frames_per_batch=64")
+    assert cfg.frames_per_batch == 64, "command-line overrides beat the algo file"
+
+
+def test_bad_gym_id_suggests_close_matches():
+    with pytest.raises(ValueError, match="Pendulum-v1"):
+        check_gym_id("Pendulum-v7")
+    check_gym_id("Hopper-v5")
+
+
+def test_config_diff_names_keys_and_ignores_resumable_ones():
+    a = OmegaConf.create({"seed": 0, "algo": {"lr": 1.0}, "total_frames": 10})
+    b = OmegaConf.create({"seed": 0, "algo": {"lr": 2.0}, "total_frames": 99})
+    assert config_diff(a, b) == ["algo.lr: 1.0 -> 2.0"]
+    with pytest.raises(ConfigMismatchError, match="algo.lr"):
+        check_same_config(a, b, "checkpoint")
+    check_same_config(a, OmegaConf.merge(a, {"total_frames": 5}), "checkpoint")
+
+
+def test_device_auto_and_cuda_error():
+    assert resolve_device("cpu").type == "cpu"
+    assert resolve_device("auto").type in ("cpu", "cuda")
+    import torch
+
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="CUDA is not available"):
+            resolve_device("cuda")

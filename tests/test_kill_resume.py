@@ -1,0 +1,56 @@
+"""A run killed with SIGKILL resumes from its last checkpoint; metrics have no gaps or
+duplicates; `loco.evaluate` works on the result."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import torch
+from conftest import ROOT, loco_cli
+
+ARGS = [
+    "+algo=ddpg", "progress=false", "algo.hidden=[32,32]", "frames_per_batch=100",
+    "collector.init_random_frames=200", "buffer.batch_size=64", "algo.utd_ratio=0.5",
+    "total_frames=3000", "checkpoint_every=500", "eval_every=1000", "eval_episodes=1",
+]
+
+
+def test_sigkill_then_resume(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "loco.train", *ARGS, f"hydra.run.dir={run_dir}"],
+        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    last = run_dir / "checkpoints" / "last.pt"
+    deadline = time.time() + 240
+    try:
+        while time.time() < deadline and proc.poll() is None:
+            if last.is_file() and torch.load(last, weights_only=True)["frames"] >= 1000:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, f"run ended before it could be killed: {proc.stderr.read()}"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    killed_at = torch.load(last, weights_only=True)["frames"]
+    assert 1000 <= killed_at < 3000
+
+    done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
+    assert done.returncode == 0, done.stderr[-3000:]
+    metrics = pd.read_csv(run_dir / "metrics.csv")
+    assert metrics.frames.tolist() == list(range(100, 3001, 100))
+    assert metrics.updates.is_monotonic_increasing
+    assert pd.read_csv(run_dir / "eval.csv").frames.tolist() == [1000, 2000, 3000]
+    assert torch.load(last, weights_only=True)["frames"] == 3000
+
+    ev = loco_cli("loco.evaluate", f"run={run_dir}", "episodes=1")
+    assert ev.returncode == 0, ev.stderr[-3000:]
+    assert "eval_return=" in ev.stdout

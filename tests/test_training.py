@@ -1,0 +1,139 @@
+"""Recipes train for real on Pendulum-v1: learning, checkpoints, resume, evaluation."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+import torch
+from conftest import FAST, make_cfg, train_in_process
+
+from loco.algos import sac
+from loco.envs import make_env
+from loco.evaluate import evaluate_run
+from loco.loop.config import ConfigMismatchError, prepare_config
+
+SAC_FAST = [
+    *FAST, "algo.hidden=[64,64]", "frames_per_batch=100", "buffer.batch_size=128",
+    "collector.init_random_frames=500", "algo.lr_actor=1e-3", "algo.lr_critic=1e-3",
+    "algo.lr_alpha=1e-3",
+]
+
+
+def test_sac_learns_pendulum_in_seconds(tmp_run):
+    """4k frames: the deterministic policy swings up far better than at the start."""
+    cfg = make_cfg("+algo=sac", *SAC_FAST, "total_frames=4000", "eval_every=1000",
+                   "eval_episodes=4")
+    train_in_process(cfg, tmp_run)
+    evals = pd.read_csv(tmp_run / "eval.csv")
+    assert list(evals.frames) == [1000, 2000, 3000, 4000]
+    first, last = evals.eval_return.iloc[0], evals.eval_return.iloc[-1]
+    assert last > -900, f"SAC did not learn: eval returns {list(evals.eval_return)}"
+    assert last > first + 300, f"no improvement: {list(evals.eval_return)}"
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "ppo"])
+def test_ddpg_and_ppo_train_and_log(tmp_run, algo):
+    extra = ["frames_per_batch=256", "algo.minibatch_size=64", "algo.epochs=2"] if algo == "ppo" \
+        else ["frames_per_batch=128", "collector.init_random_frames=256", "buffer.batch_size=64"]
+    cfg = make_cfg(f"+algo={algo}", *FAST, *extra, "total_frames=1024", "eval_every=512",
+                   "checkpoint_every=512")
+    train_in_process(cfg, tmp_run)
+    metrics = pd.read_csv(tmp_run / "metrics.csv")
+    assert metrics.frames.iloc[-1] == 1024 and metrics.frames.is_monotonic_increasing
+    loss_cols = [c for c in metrics.columns if c.startswith("loss_")]
+    assert loss_cols and metrics[loss_cols].dropna().size > 0
+    assert {"wall_time", "fps", "episode_return", "updates"} <= set(metrics.columns)
+    assert (tmp_run / "checkpoints" / "last.pt").is_file()
+    assert len(pd.read_csv(tmp_run / "eval.csv")) == 2
+
+
+@pytest.fixture(scope="module")
+def trained_sac(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("sac") / "run"
+    cfg = make_cfg("+algo=sac", *SAC_FAST, "total_frames=800", "eval_every=400",
+                   "checkpoint_every=400", "checkpoint.buffer=true")
+    run = train_in_process(cfg, run_dir)
+    return cfg, run_dir, run
+
+
+def test_checkpoint_round_trip_with_safe_loader(trained_sac):
+    cfg, run_dir, run = trained_sac
+    raw = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
+    assert raw["frames"] == 800 and raw["updates"] == run.updates > 0
+    assert {"actor", "qvalue", "loss"} <= set(raw["modules"])
+    assert {"actor", "critic", "alpha"} == set(raw["optims"])
+    assert {"torch", "numpy", "python"} <= set(raw["rng"])
+    env = make_env(cfg.env, seed=0)
+    fresh = sac.build(cfg, env)
+    fresh["actor"].load_state_dict(raw["modules"]["actor"])
+    for a, b in zip(fresh["actor"].parameters(), run.modules["actor"].parameters()):
+        torch.testing.assert_close(a, b)
+    log_alpha = raw["modules"]["loss"]["log_alpha"]
+    torch.testing.assert_close(log_alpha, run.modules["loss"].log_alpha.detach())
+    assert (run_dir / "checkpoints" / raw["buffer_dir"]).is_dir()
+
+
+def test_resume_restores_everything_and_continues(trained_sac, tmp_path):
+    cfg, run_dir, run = trained_sac
+    resumed = prepare_config(make_cfg("+algo=sac", *SAC_FAST, "total_frames=1000",
+                                      "eval_every=400", "checkpoint_every=400",
+                                      "checkpoint.buffer=true", f"resume={run_dir}"))
+    saved_alpha = run.modules["loss"].log_alpha.detach().clone()
+    run2 = train_in_process(resumed, run_dir)
+    assert run2.frames == 1000 and run2.updates > run.updates
+    assert len(run2.buffer) == 1000, "buffer restored from checkpoint, then extended"
+    assert not torch.equal(run2.modules["loss"].log_alpha.detach(), saved_alpha)
+    frames = pd.read_csv(run_dir / "metrics.csv").frames.tolist()
+    assert frames == list(range(100, 1001, 100))
+
+
+def test_resume_with_another_config_names_the_keys(trained_sac):
+    _, run_dir, _ = trained_sac
+    cfg = make_cfg("+algo=sac", *SAC_FAST, "algo.gamma=0.5", f"resume={run_dir}")
+    with pytest.raises(ConfigMismatchError, match="algo.gamma"):
+        prepare_config(cfg)
+
+
+def test_evaluate_loads_best_checkpoint(trained_sac):
+    _, run_dir, _ = trained_sac
+    row = evaluate_run(run_dir, episodes=2)
+    assert row["checkpoint"] == "best" and row["eval_episodes"] == 2
+    assert row["eval_length"] == 200
+    assert len(pd.read_csv(run_dir / "evaluation.csv")) >= 1
+
+
+def test_multi_process_collector_trains(tmp_run):
+    cfg = make_cfg("+algo=sac", *SAC_FAST, "collector=multi", "collector.num_workers=2",
+                   "frames_per_batch=200", "collector.init_random_frames=200",
+                   "total_frames=600", "eval_every=0", "algo.utd_ratio=0.1")
+    run = train_in_process(cfg, tmp_run)
+    assert run.frames == 600 and run.updates == 60
+    assert pd.read_csv(tmp_run / "metrics.csv").frames.tolist() == [200, 400, 600]
+
+
+def test_multi_collector_workers_receive_new_weights():
+    """After update_policy_weights_(), worker actions come from the updated policy."""
+    from loco.algos import ddpg
+    from loco.loop.collectors import make_collector
+    from loco.loop.run import Run
+
+    cfg = make_cfg("+algo=ddpg", *FAST, "collector=multi", "collector.num_workers=2",
+                   "frames_per_batch=20", "total_frames=100", "collector.init_random_frames=0")
+    run = Run(cfg=cfg, dir=None, device=torch.device("cpu"))
+    env = make_env(cfg.env)
+    actor = ddpg.build(cfg, env)["actor"]
+    high = float(env.action_spec_unbatched.space.high)
+    with torch.no_grad():
+        for p in actor.parameters():
+            p.zero_()
+    collector = make_collector(cfg, run.env_fn(), actor, 0, torch.device("cpu"))
+    try:
+        it = iter(collector)
+        assert torch.allclose(next(it)["action"], torch.zeros(1))
+        with torch.no_grad():
+            actor.module[0].module[-1].bias.fill_(10.0)  # tanh(10) ~ 1: the action bound
+        collector.update_policy_weights_()
+        next(it)  # a batch may already be in flight with the old weights
+        assert torch.allclose(next(it)["action"], torch.full((1,), high), atol=1e-3)
+    finally:
+        collector.shutdown()
