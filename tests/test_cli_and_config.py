@@ -66,3 +66,23 @@ def test_device_auto_and_cuda_error():
     if not torch.cuda.is_available():
         with pytest.raises(ValueError, match="CUDA is not available"):
             resolve_device("cuda")
+
+
+def test_obs_norm_stats_are_shared_through_env_state():
+    import torch
+
+    from loco.envs import env_state, make_env
+
+    cfg = make_cfg("+algo=sac", "env.obs_norm=true", "env.obs_norm_steps=500").env
+    env = make_env(cfg, seed=0)
+    state = env_state(env)
+    assert (state["transforms.3.scale"] > 0.1).all() and state["transforms.3.loc"].abs().sum() > 0
+    raw_env = make_env(make_cfg("+algo=sac").env, seed=7)
+    env.set_seed(7)
+    raw = raw_env.reset()["observation"]
+    normed = env.reset()["observation"]
+    expected = (raw - state["transforms.3.loc"]) / state["transforms.3.scale"]
+    torch.testing.assert_close(normed, expected)
+    worker = make_env(cfg, seed=1, env_state=state)  # as a collector process builds it
+    for key, value in env_state(worker).items():
+        assert (value == state[key]).all(), f"{key} differs in the worker env"

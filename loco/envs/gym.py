@@ -73,10 +73,7 @@ def make_gym_env(
 
 
 def _init_obs_norm(env: TransformedEnv, norm: ObservationNorm, steps: int) -> None:
-    """Set loc/scale from `steps` random-action frames (before normalisation)."""
-    rollout = env.rollout(steps, break_when_any_done=False)
-    obs = rollout.get(("next", "observation_raw"), None)
-    if obs is None:  # the rollout holds normalised values: undo with the identity stats
-        obs = rollout["observation"]
+    """Set loc/scale from `steps` random-action frames (collected with identity stats)."""
+    obs = env.rollout(steps, break_when_any_done=False)["observation"]
     norm.loc.copy_(obs.mean(0))
     norm.scale.copy_(obs.std(0).clamp_min(1e-4))

@@ -275,6 +275,11 @@ def run_recipe(cfg: DictConfig) -> Run:
     run = Run.open(cfg, Path(HydraConfig.get().runtime.output_dir))
     try:
         recipe.train(cfg, run)
+    except KeyboardInterrupt:
+        path = run.save()
+        print(f"\ninterrupted at frame {run.frames}; checkpoint {path}; continue with "
+              f"`python -m loco.train resume={run.dir}`")
+        raise
     finally:
         run.close()
     return run
