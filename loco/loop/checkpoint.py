@@ -68,6 +68,7 @@ def save_buffer(buffer: Any, ckpt_dir: Path, frames: int) -> str:
     leaves the previous checkpoint and its own buffer intact.
     """
     name = f"buffer_{frames:012d}"
+    ckpt_dir.mkdir(parents=True, exist_ok=True)
     tmp = ckpt_dir / (name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     buffer.dumps(tmp)

@@ -41,6 +41,7 @@ def tanh_normal_actor(
     state_independent_scale: bool = False,
     init_log_std: float = 0.0,
     obs_key: str = "observation",
+    **net: bool,
 ) -> ProbabilisticActor:
     """Squashed-Gaussian policy over the action box (SAC, PPO).
 
@@ -50,14 +51,14 @@ def tanh_normal_actor(
     act_dim = action_spec.shape[-1]
     if state_independent_scale:
         net = nn.Sequential(
-            mlp(obs_dim, act_dim, hidden, activation),
+            mlp(obs_dim, act_dim, hidden, activation, **net),
             AddStateIndependentNormalScale(
                 act_dim, scale_lb=1e-4, init_value=float(torch.tensor(init_log_std).exp())
             ),
         )
     else:
         net = nn.Sequential(
-            mlp(obs_dim, 2 * act_dim, hidden, activation),
+            mlp(obs_dim, 2 * act_dim, hidden, activation, **net),
             NormalParamExtractor(scale_mapping="biased_softplus_1.0"),
         )
     low, high = _bounds(action_spec)
@@ -93,10 +94,14 @@ def q_critic(
     activation: str = "relu",
     out_features: int = 1,
     obs_key: str = "observation",
+    **net: bool,
 ) -> ValueOperator:
-    """Q(s, a) -> `state_action_value` (out_features > 1 gives one head per reward term)."""
+    """Q(s, a) -> `state_action_value` (out_features > 1 gives one head per reward term).
+
+    `net` passes `layer_norm` / `residual` to the MLP.
+    """
     return ValueOperator(
-        mlp(obs_dim + act_dim, out_features, hidden, activation),
+        mlp(obs_dim + act_dim, out_features, hidden, activation, **net),
         in_keys=[obs_key, "action"],
         out_keys=["state_action_value"],
     )

@@ -16,10 +16,19 @@ def mlp(
     hidden: Sequence[int],
     activation: str = "relu",
     layer_norm: bool = False,
+    residual: bool = False,
 ) -> nn.Module:
-    """Linear(-LayerNorm)-activation blocks then a linear head."""
+    """Linear(-LayerNorm)-activation blocks then a linear head; `residual` needs equal widths."""
     if activation not in ACTIVATIONS:
         raise ValueError(f"activation={activation!r}: choose one of {sorted(ACTIVATIONS)}.")
+    if residual:
+        from loco.models.residual import ResidualMLP
+
+        widths = set(hidden)
+        if len(widths) != 1:
+            raise ValueError(f"residual MLP needs equal hidden widths, got {list(hidden)}")
+        return ResidualMLP(in_features, out_features, widths.pop(), len(hidden) + 1,
+                           ACTIVATIONS[activation], layer_norm)
     return MLP(
         in_features=in_features,
         out_features=out_features,

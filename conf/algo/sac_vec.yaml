@@ -1,0 +1,25 @@
+# @package _global_
+# Vector-reward SAC of paper 000 (sections 2.2 and 3): one Q head per reward term plus an
+# entropy head, n-step targets in segments, value rescaling, segment-prioritised replay.
+defaults:
+  - override /buffer: segment_per
+total_frames: 20000
+frames_per_batch: 200
+algo:
+  name: sac_vec
+  recipe: loco.algos.sac_vec
+  gamma: 0.99
+  tau: 0.005
+  lr_actor: 3.0e-5          # paper 000 section 3
+  lr_critic: 1.0e-4
+  lr_alpha: 3.0e-4
+  alpha_init: 1.0
+  target_entropy: auto
+  utd_ratio: 0.1            # segment updates per frame (each update sees batch_size x L steps)
+  n_steps: 5
+  value_rescale_eps: 1.0e-3 # h(x) = sign(x)(sqrt(|x|+1)-1) + eps x; null disables
+  entropy_head: true        # Eq. 16: the entropy bonus is its own reward coordinate
+  priority_eta: 0.9
+  loss_function: l2
+  actor: {hidden: 256, depth: 4, activation: elu, layer_norm: true, residual: true}
+  critic: {hidden: 256, depth: 4, activation: relu, layer_norm: true, residual: true}

@@ -1,0 +1,106 @@
+"""Vector-reward SAC recipe (paper 000): one Q head per reward term (+ entropy head),
+n-step targets inside segments, value rescaling, segment-prioritised replay.
+
+Reads the env's `reward_term_names` / `reward_weights` (loco tasks); a plain gymnasium env
+is treated as one term `reward` with weight 1.
+"""
+
+from __future__ import annotations
+
+import torch
+from omegaconf import DictConfig
+from torch import nn
+from torchrl.objectives import SoftUpdate
+
+from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
+from loco.buffers import make_buffer
+from loco.loop.run import Run
+from loco.models.heads import q_critic, tanh_normal_actor
+from loco.objectives.sac_vec import VectorSACLoss
+
+
+def reward_terms(env) -> tuple[list[str], list[float], str]:
+    """Term names, weights and the batch key holding the reward vector."""
+    base = getattr(env, "base_env", env)
+    names = getattr(base, "reward_term_names", None)
+    if names is None:
+        return ["reward"], [1.0], "reward"
+    return list(names), [float(w) for w in base.reward_weights], "reward_terms"
+
+
+def _net(spec: DictConfig) -> dict:
+    return {"hidden": [int(spec.hidden)] * (int(spec.depth) - 1),
+            "activation": spec.activation, "layer_norm": bool(spec.layer_norm),
+            "residual": bool(spec.residual)}
+
+
+def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
+    """Actor and a critic with one output per reward term (+1 with the entropy head)."""
+    a, spec = cfg.algo, action_spec(env)
+    names, _, _ = reward_terms(env)
+    heads = len(names) + int(a.entropy_head)
+    actor_net, critic_net = _net(a.actor), _net(a.critic)
+    return {
+        "actor": tanh_normal_actor(
+            obs_dim(env), spec, actor_net.pop("hidden"), actor_net.pop("activation"), **actor_net
+        ),
+        "qvalue": q_critic(
+            obs_dim(env), spec.shape[-1], critic_net.pop("hidden"), critic_net.pop("activation"),
+            out_features=heads, **critic_net,
+        ),
+    }
+
+
+def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
+    return modules["actor"]
+
+
+def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACLoss:
+    a = cfg.algo
+    names, weights, key = reward_terms(env)
+    return VectorSACLoss(
+        modules["actor"], modules["qvalue"], term_names=names, weights=weights,
+        entropy_head=bool(a.entropy_head), n_steps=int(a.n_steps), gamma=float(a.gamma),
+        value_rescale_eps=a.value_rescale_eps, priority_eta=float(a.priority_eta),
+        reward_key=key, loss_function=a.loss_function, alpha_init=float(a.alpha_init),
+        action_spec=action_spec(env), target_entropy=a.target_entropy,
+    )
+
+
+def train(cfg: DictConfig, run: Run) -> None:
+    a = cfg.algo
+    env = run.make_env()
+    modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
+    loss = make_loss(cfg, modules, env).to(run.device)
+    env.close()
+    target = SoftUpdate(loss, tau=float(a.tau))
+    optims = {
+        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": torch.optim.Adam(loss.qvalue_network_params.flatten_keys().values(),
+                                   a.lr_critic),
+        "alpha": torch.optim.Adam([loss.log_alpha], a.lr_alpha),
+    }
+    buffer = make_buffer(cfg.buffer, run.device)
+    segmented = hasattr(buffer, "segmenter")
+    run.track({**modules, "loss": loss}, optims, eval_policy(modules), buffer)
+
+    updates_per_batch = max(1, round(cfg.frames_per_batch * a.utd_ratio))
+    random_frames = int(cfg.collector.init_random_frames)
+    collector = run.collector(modules["actor"], random_frames=random_frames)
+    for batch in collector:
+        run.check(batch)
+        buffer.extend(batch if segmented else batch.reshape(-1))
+        logs = []
+        if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
+            for _ in range(updates_per_batch):
+                if segmented:
+                    buffer.anneal(run.updates + len(logs))
+                sample = buffer.sample()
+                loss_td = loss(sample)
+                logs.append(optimiser_step(loss_td, optims.values(), run))
+                target.step()
+                if segmented:
+                    buffer.update_segment_priority(sample)
+        collector.update_policy_weights_()
+        run.record(batch, mean_scalars(logs), updates=len(logs))
+    collector.shutdown()

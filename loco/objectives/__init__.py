@@ -1,0 +1,1 @@
+"""TorchRL loss modules and target computations the paper algorithms add."""

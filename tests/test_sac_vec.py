@@ -1,0 +1,148 @@
+"""Vector-reward SAC: equivalence with SACLoss, n-step targets, value rescaling, heads
+learning their analytic values."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded
+from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
+
+from loco.models.heads import q_critic, tanh_normal_actor
+from loco.objectives.nstep import segment_nstep_targets
+from loco.objectives.sac_vec import VectorSACLoss
+from loco.objectives.value_rescale import value_transform
+
+SPEC = Bounded(-1.0, 1.0, shape=(2,))
+
+
+def transitions(n: int, obs_dim: int = 3, terms: int = 1, seed: int = 0) -> TensorDict:
+    g = torch.Generator().manual_seed(seed)
+    term = torch.zeros(n, 1, dtype=torch.bool)
+    term[::5] = True
+    return TensorDict(
+        observation=torch.randn(n, obs_dim, generator=g),
+        action=torch.rand(n, 2, generator=g) * 1.8 - 0.9,
+        next=TensorDict(
+            observation=torch.randn(n, obs_dim, generator=g),
+            reward=torch.randn(n, terms, generator=g),
+            reward_terms=torch.randn(n, terms, generator=g),
+            terminated=term, done=term.clone(), batch_size=[n],
+        ),
+        batch_size=[n],
+    )
+
+
+def nets(heads: int = 1, seed: int = 0):
+    torch.manual_seed(seed)
+    return tanh_normal_actor(3, SPEC, [16]), q_critic(3, 2, [16], out_features=heads)
+
+
+def test_one_term_equals_torchrl_sacloss():
+    actor, critic = nets()
+    torch.manual_seed(3)
+    ref = SACLoss(copy.deepcopy(actor), copy.deepcopy(critic), loss_function="l2",
+                  alpha_init=0.7, action_spec=SPEC)
+    ref.make_value_estimator(ValueEstimators.TD0, gamma=0.9)
+    torch.manual_seed(3)
+    ours = VectorSACLoss(actor, critic, term_names=["r"], weights=[1.0], entropy_head=False,
+                         gamma=0.9, reward_key="reward", loss_function="l2", alpha_init=0.7,
+                         action_spec=SPEC)
+    td = transitions(32)
+    torch.manual_seed(11)
+    a = ref(td.clone())
+    torch.manual_seed(11)
+    b = ours(td.clone())
+    for key in ("loss_actor", "loss_qvalue", "loss_alpha"):
+        torch.testing.assert_close(a[key], b[key])
+
+
+def test_nstep_target_on_hand_made_segment():
+    # one segment of 4 valid steps + 1 padding; 2 heads; gamma 0.5, n = 2
+    r = torch.tensor([[1.0, 2, 3, 4, 99]]).unsqueeze(-1).repeat(1, 1, 2)
+    r[..., 1] *= -1
+    v = torch.tensor([[10.0, 20, 30, 40, 99]]).unsqueeze(-1).repeat(1, 1, 2)
+    term = torch.tensor([[False, False, False, True, False]])
+    mask = torch.tensor([[True, True, True, True, False]])
+    g = segment_nstep_targets(r, v, term, mask, gamma=0.5, n_steps=2)
+    expected0 = torch.tensor([1 + 0.5 * 2 + 0.25 * 20, 2 + 0.5 * 3 + 0.25 * 30,
+                              3 + 0.5 * 4 + 0.25 * 40 * 0, 4 + 0.5 * 40 * 0, 0])
+    torch.testing.assert_close(g[0, :, 0], expected0)
+    expected1 = torch.tensor([-1 - 0.5 * 2 + 0.25 * 20, -2 - 0.5 * 3 + 0.25 * 30,
+                              -3 - 0.5 * 4, -4.0, 0])
+    torch.testing.assert_close(g[0, :, 1], expected1)
+    # n = 1 is the ordinary one-step target; bonus is ignored at k = 0
+    g1 = segment_nstep_targets(r, v, term, mask, 0.5, 1, bonus=torch.full_like(r, 7.0))
+    torch.testing.assert_close(g1[0, :4, 0], torch.tensor([1 + 5.0, 2 + 10, 3 + 15, 4.0]))
+
+
+def test_value_rescaling_inverts_exactly():
+    h = value_transform(1e-3)
+    x = torch.cat([torch.linspace(-1e4, 1e4, 2001, dtype=torch.float64),
+                   torch.logspace(-6, 6, 200, dtype=torch.float64)])
+    torch.testing.assert_close(h.inverse(h(x)), x, rtol=1e-6, atol=1e-6)
+    assert torch.allclose(h(torch.tensor([3.0])), torch.tensor([1.0 + 3e-3]))
+
+
+def test_heads_learn_their_analytic_values():
+    """Constant rewards [1, -0.5], no termination: Q_i = r_i / (1 - gamma) for any policy."""
+    gamma = 0.5
+    actor, critic = nets(heads=3)
+    loss = VectorSACLoss(actor, critic, term_names=["a", "b"], weights=[1.0, 1.0],
+                         gamma=gamma, n_steps=3, value_rescale_eps=1e-3, alpha_init=0.01,
+                         action_spec=SPEC)
+    target = SoftUpdate(loss, tau=0.1)
+    opt = torch.optim.Adam(loss.qvalue_network_params.values(True, True), 5e-3)
+    seg = transitions(16 * 8).reshape(16, 8)
+    seg["next", "reward_terms"] = torch.tensor([1.0, -0.5]).expand(16, 8, 2).clone()
+    seg["next", "terminated"].zero_()
+    seg["next", "done"].zero_()
+    for _ in range(250):
+        out = loss(seg.clone())
+        opt.zero_grad()
+        out["loss_qvalue"].backward()
+        opt.step()
+        target.step()
+    assert out["q_a"] == pytest.approx(loss.h(torch.tensor(2.0)).item(), abs=0.05)
+    assert out["q_b"] == pytest.approx(loss.h(torch.tensor(-1.0)).item(), abs=0.05)
+
+
+def test_zero_weight_term_trains_its_head_but_not_the_actor():
+    actor, critic = nets(heads=2)
+    loss = VectorSACLoss(actor, critic, term_names=["a", "b"], weights=[0.0, 0.0],
+                         entropy_head=False, action_spec=SPEC, alpha_init=1e-8)
+    out = loss(transitions(16, terms=2))
+    out["loss_actor"].backward(retain_graph=True)
+    grads = [p.grad for p in loss.actor_network_params.values(True, True)]
+    # only the (negligible) entropy term reaches the actor when every weight is zero
+    assert all(g is None or g.abs().max() < 1e-6 for g in grads)
+    out["loss_qvalue"].backward()
+    assert all(p.grad is not None and p.grad.abs().sum() > 0
+               for p in loss.qvalue_network_params.values(True, True))
+
+
+def test_sac_vec_recipe_trains_with_segment_replay_and_resumes(tmp_path):
+    import pandas as pd
+    from conftest import make_cfg, train_in_process
+
+    from loco.loop.config import prepare_config
+
+    args = ["+algo=sac_vec", "progress=false", "eval_episodes=1", "frames_per_batch=100",
+            "collector.init_random_frames=200", "buffer.batch_size=16", "algo.utd_ratio=0.05",
+            "algo.actor.hidden=32", "algo.critic.hidden=32", "eval_every=0",
+            "checkpoint_every=300", "checkpoint.buffer=true"]
+    run_dir = tmp_path / "run"
+    run = train_in_process(make_cfg(*args, "total_frames=300"), run_dir)
+    assert run.updates == 10 and len(run.buffer) > 0
+    tree = run.buffer.sampler._sum_tree
+    prio = [float(tree[i]) for i in range(len(run.buffer))]
+    assert len(set(prio)) > 1, "priorities were updated from TD errors"
+    cols = pd.read_csv(run_dir / "metrics.csv").columns
+    assert {"q_reward", "q_entropy", "loss_qvalue"} <= set(cols)
+    resumed = prepare_config(make_cfg(*args, "total_frames=500", f"resume={run_dir}"))
+    run2 = train_in_process(resumed, run_dir)
+    assert run2.frames == 500 and run2.updates == 20
+    assert len(run2.buffer) > len(run.buffer), "the saved segments were restored, then extended"
