@@ -146,3 +146,52 @@ def test_sac_vec_recipe_trains_with_segment_replay_and_resumes(tmp_path):
     run2 = train_in_process(resumed, run_dir)
     assert run2.frames == 500 and run2.updates == 20
     assert len(run2.buffer) > len(run.buffer), "the saved segments were restored, then extended"
+
+
+def test_heads_are_matched_by_name_when_terms_change():
+    from loco.objectives.head_transfer import transfer_heads
+
+    a1, c1 = nets(heads=3, seed=0)
+    old = VectorSACLoss(a1, c1, term_names=["alive", "effort"], weights=[1, 1],
+                        action_spec=SPEC)
+    a2, c2 = nets(heads=3, seed=1)
+    new = VectorSACLoss(a2, c2, term_names=["effort", "imu_roll"], weights=[1, 0.5],
+                        action_spec=SPEC)
+    fresh = new.state_dict()["qvalue_network_params.module.2.weight"].clone()
+    report = transfer_heads(new, old.state_dict(), old.head_names())
+    assert report == {"kept": ["effort", "entropy"], "added": ["imu_roll"], "dropped": ["alive"]}
+    for prefix in ("qvalue_network_params", "target_qvalue_network_params"):
+        w_old = old.state_dict()[f"{prefix}.module.2.weight"]
+        w_new = new.state_dict()[f"{prefix}.module.2.weight"]
+        torch.testing.assert_close(w_new[:, 0], w_old[:, 1])  # effort
+        torch.testing.assert_close(w_new[:, 2], w_old[:, 2])  # entropy
+    torch.testing.assert_close(new.state_dict()["qvalue_network_params.module.2.weight"][:, 1],
+                               fresh[:, 1])  # imu_roll stays fresh
+    torch.testing.assert_close(new.state_dict()["qvalue_network_params.module.0.weight"],
+                               old.state_dict()["qvalue_network_params.module.0.weight"])
+    assert new.weights.tolist() == [1.0, 0.5], "the new run's weights are kept"
+
+
+def test_pretrained_run_with_other_terms_matches_heads(tmp_path):
+    from conftest import make_cfg, train_in_process
+
+    from loco.algos import sac_vec
+
+    args = ["+algo=sac_vec", "progress=false", "frames_per_batch=100", "buffer=plain",
+            "collector.init_random_frames=100", "buffer.batch_size=16", "algo.utd_ratio=0.05",
+            "algo.actor.hidden=32", "algo.critic.hidden=32", "eval_every=0",
+            "total_frames=200"]
+    first = train_in_process(make_cfg(*args, "algo.entropy_head=true"), tmp_path / "a")
+    cfg = make_cfg(*args, "algo.entropy_head=false", f"algo.pretrained={tmp_path / 'a'}")
+    from loco.envs import make_env
+
+    env = make_env(cfg.env)
+    modules = sac_vec.build(cfg, env)
+    loss = sac_vec.make_loss(cfg, modules, env)
+    sac_vec.load_pretrained(cfg.algo.pretrained, modules, loss)
+    assert loss.head_names() == ["reward"]
+    key = "qvalue_network_params.module.out.weight"
+    torch.testing.assert_close(loss.state_dict()[key][:, 0],
+                               first.modules["loss"].state_dict()[key][:, 0])
+    with pytest.raises(ValueError, match="differ from this run"):
+        loss.load_state_dict(first.modules["loss"].state_dict())

@@ -21,5 +21,6 @@ algo:
   entropy_head: true        # Eq. 16: the entropy bonus is its own reward coordinate
   priority_eta: 0.9
   loss_function: l2
+  pretrained: null          # run dir: start from its actor/critic, heads matched by term name
   actor: {hidden: 256, depth: 4, activation: elu, layer_norm: true, residual: true}
   critic: {hidden: 256, depth: 4, activation: relu, layer_norm: true, residual: true}

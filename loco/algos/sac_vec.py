@@ -7,6 +7,8 @@ is treated as one term `reward` with weight 1.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 from omegaconf import DictConfig
 from torch import nn
@@ -14,8 +16,10 @@ from torchrl.objectives import SoftUpdate
 
 from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
 from loco.buffers import make_buffer
+from loco.loop.checkpoint import load_file
 from loco.loop.run import Run
 from loco.models.heads import q_critic, tanh_normal_actor
+from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
 
 
@@ -67,12 +71,22 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACL
     )
 
 
+def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss) -> None:
+    """Start from another run's actor and critic, critic heads matched by term name."""
+    payload = load_file(Path(run_dir) / "checkpoints" / "last.pt")
+    modules["actor"].load_state_dict(payload["modules"]["actor"])
+    report = transfer_heads(loss, payload["modules"]["loss"])
+    print(f"sac_vec: pretrained from {run_dir}: heads {report}")
+
+
 def train(cfg: DictConfig, run: Run) -> None:
     a = cfg.algo
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     loss = make_loss(cfg, modules, env).to(run.device)
     env.close()
+    if a.get("pretrained"):
+        load_pretrained(a.pretrained, modules, loss)
     target = SoftUpdate(loss, tau=float(a.tau))
     optims = {
         "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),

@@ -65,6 +65,17 @@ class VectorSACLoss(SACLoss):
     def head_names(self) -> list[str]:
         return self.term_names + (["entropy"] if self.entropy_head else [])
 
+    def get_extra_state(self) -> dict:
+        """Head names travel with the state dict, so a later run can match them by name."""
+        return {"heads": self.head_names()}
+
+    def set_extra_state(self, state: dict) -> None:
+        if list(state.get("heads", [])) != self.head_names():
+            raise ValueError(
+                f"checkpoint critic heads {state.get('heads')} differ from this run's "
+                f"{self.head_names()}; load it with algo.pretrained=<run dir> to match by name."
+            )
+
     def _q(self, td: TensorDictBase, params: TensorDictBase) -> torch.Tensor:
         """All twin critics on `td`: `[num_qvalue_nets, batch, n_heads]`."""
         td = td.select(*self.qvalue_network.in_keys, strict=False)
