@@ -56,6 +56,7 @@ class Run:
     buffer: Any = None
     eval_policy: TensorDictModuleBase | None = None
     metrics: Metrics | None = None
+    reward_term_names: list[str] | None = None
     _payload: dict[str, Any] | None = None
     _eval_env: EnvBase | None = None
     _recent_return: float = math.nan
@@ -107,6 +108,9 @@ class Run:
         env = self.env_fn(seed_offset)()
         if not self.env_state:
             self.env_state = get_env_state(env)
+        names = getattr(getattr(env, "base_env", env), "reward_term_names", None)
+        if names is not None:
+            self.reward_term_names = list(names)
         return env
 
     def track(
@@ -163,7 +167,7 @@ class Run:
             "wall_time": round(self.wall_time, 3),
             "fps": batch.numel() / max(elapsed, 1e-9),
         }
-        row.update(_episode_stats(batch))
+        row.update(_episode_stats(batch, self.reward_term_names))
         if not math.isnan(row["episode_return"]):
             self._recent_return = row["episode_return"]
         row.update({k: float(v) for k, v in (losses or {}).items()})
@@ -252,16 +256,24 @@ def _max_steps(cfg: DictConfig) -> int:
     return int(cfg.env.get("max_episode_steps") or 100_000)
 
 
-def _episode_stats(batch: TensorDictBase) -> dict[str, float]:
-    """Mean return/length of the episodes that ended in this batch (NaN when none did)."""
+def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -> dict[str, float]:
+    """Mean return/length (and per-term returns, `term_<name>`) of the episodes that ended
+    in this batch; NaN when none did."""
     nxt = batch["next"]
     done = nxt["done"]
     mask = done.reshape(done.shape[: batch.ndim])
     count = int(mask.sum())
+    terms = nxt.get("episode_reward_terms", None)
+    names = term_names or ([f"{i}" for i in range(terms.shape[-1])] if terms is not None else [])
     if count == 0:
-        return {"episode_return": math.nan, "episode_length": math.nan, "episodes": 0}
+        out = {"episode_return": math.nan, "episode_length": math.nan, "episodes": 0}
+        out.update({f"term_{n}": math.nan for n in names})
+        return out
     ret = nxt["episode_reward"][mask].reshape(count, -1).sum(-1)
     out = {"episode_return": float(ret.mean()), "episodes": count}
+    if terms is not None:
+        per_term = terms[mask].reshape(count, -1).mean(0)
+        out.update({f"term_{n}": float(v) for n, v in zip(names, per_term)})
     steps = nxt.get("step_count", None)
     out["episode_length"] = float(steps[mask].float().mean()) if steps is not None else math.nan
     return out

@@ -1,0 +1,118 @@
+"""Paper 000 experiment: vector-reward SAC on Walk (difficulty 1) with and without the IMU
+reward terms, same budget and seeds, run side by side (one core each).
+
+Each condition is `python -m loco.train +algo=sac_vec env=<walk|walk_imu> ...`; at the wall
+time budget the runs get SIGINT (they checkpoint and stop). Writes
+`benchmarks/results/sac_vec_walk.csv` (every metrics row of every run) and
+`sac_vec_walk.md` (return vs frames and wall time; mean |IMU deviation| per step).
+
+    python benchmarks/sac_vec_walk.py --minutes 30 --seeds 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results"
+CONDITIONS = {"no_imu": "walk", "imu": "walk_imu"}
+
+
+def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subprocess.Popen:
+    run_dir = workdir / f"{condition}_seed{seed}"
+    cmd = [sys.executable, "-m", "loco.train", "+algo=sac_vec", f"env={CONDITIONS[condition]}",
+           "env.difficulty=1", f"seed={seed}", "total_frames=100000000", "eval_every=0",
+           "checkpoint_every=20000", "progress=false", f"hydra.run.dir={run_dir}", *extra]
+    log = open(workdir / f"{condition}_seed{seed}.log", "w")
+    return subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
+                            env={**os.environ, "RL_WARNINGS": "0"})
+
+
+def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True) -> None:
+    frames = []
+    for condition, seed in runs:
+        path = workdir / f"{condition}_seed{seed}" / "metrics.csv"
+        if path.is_file():
+            df = pd.read_csv(path)
+            df.insert(0, "seed", seed)
+            df.insert(0, "condition", condition)
+            frames.append(df)
+    if not frames:
+        print("no metrics written")
+        return
+    df = pd.concat(frames)
+    df.to_csv(OUT / "sac_vec_walk.csv", index=False)
+    lines = ["# sac_vec on Walk (difficulty 1), with and without IMU terms", "",
+             f"Machine: {platform.machine()}, 2 cores shared by both runs; command: "
+             "`python benchmarks/sac_vec_walk.py` (see its docstring). Return is the weighted "
+             "scalar (the terms differ between conditions, so compare per-term columns too).",
+             "", "| condition | seed | frames | updates | wall s | episodes | last-10 mean "
+             "return | last-10 mean length | mean abs IMU dev per step (roll, pitch, yaw) rad |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (condition, seed), g in df.groupby(["condition", "seed"]):
+        ep = g.dropna(subset=["episode_return"])
+        tail = ep.tail(10)
+        dev = "n/a"
+        cols = [f"term_imu_{a}" for a in ("roll", "pitch", "yaw")]
+        if set(cols) <= set(g.columns) and len(tail):
+            dev = ", ".join(f"{(-tail[c] / tail.episode_length).mean():.3f}" for c in cols)
+        last = g.iloc[-1]
+        lines.append(
+            f"| {condition} | {seed} | {int(last.frames)} | {int(last.updates)} | "
+            f"{last.wall_time:.0f} | {int(ep.episodes.sum())} | {tail.episode_return.mean():.2f} "
+            f"| {tail.episode_length.mean():.1f} | {dev} |")
+    lines += ["", "Return vs frames (episode_return of batches where episodes ended, binned):", ""]
+    for (condition, seed), g in df.groupby(["condition", "seed"]):
+        ep = g.dropna(subset=["episode_return"])
+        if len(ep) == 0:
+            continue
+        bins = pd.cut(ep.frames, bins=min(8, len(ep)))
+        s = ep.groupby(bins, observed=True).agg(frames=("frames", "max"),
+                                                wall=("wall_time", "max"),
+                                                ret=("episode_return", "mean"),
+                                                length=("episode_length", "mean"))
+        lines.append(f"- {condition} seed {seed}: " + "; ".join(
+            f"{int(r.frames)} fr / {r.wall:.0f} s: {r.ret:.2f} (len {r.length:.0f})"
+            for r in s.itertuples()))
+    (OUT / "sac_vec_walk.md").write_text("\n".join(lines) + "\n")
+    if echo:
+        print("\n".join(lines))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--minutes", type=float, default=30)
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0])
+    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "sac_vec_walk")
+    parser.add_argument("extra", nargs="*", help="extra Hydra overrides for both conditions")
+    args = parser.parse_args()
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    OUT.mkdir(parents=True, exist_ok=True)
+    runs = [(c, s) for s in args.seeds for c in CONDITIONS]
+    procs = [launch(c, s, args.workdir, args.extra) for c, s in runs]
+    deadline = time.time() + 60 * args.minutes
+    while time.time() < deadline and any(p.poll() is None for p in procs):
+        time.sleep(30)
+        summarise(args.workdir, runs, echo=False)
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(120)
+        except subprocess.TimeoutExpired:
+            p.kill()
+    summarise(args.workdir, runs)
+
+
+if __name__ == "__main__":
+    main()
