@@ -32,7 +32,7 @@ from loco.loop.collectors import make_collector
 from loco.loop.config import check_same_config, resolve_device
 from loco.loop.evaluation import evaluate_policy
 from loco.loop.guards import check_batch_finite
-from loco.loop.metrics import Metrics
+from loco.loop.metrics import CsvTable, Metrics
 
 
 def _crossed(before: int, after: int, every: int) -> bool:
@@ -57,6 +57,7 @@ class Run:
     eval_policy: TensorDictModuleBase | None = None
     metrics: Metrics | None = None
     reward_term_names: list[str] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)  # recipe state saved in checkpoints
     _payload: dict[str, Any] | None = None
     _eval_env: EnvBase | None = None
     _recent_return: float = math.nan
@@ -79,6 +80,7 @@ class Run:
             run.wall_time = float(payload["wall_time"])
             run.best_return = float(payload["best_return"])
             run.env_state = dict(payload["env_state"])
+            run.extra = dict(payload.get("extra", {}))
         else:
             torch.manual_seed(int(cfg.seed))
             np.random.seed(int(cfg.seed))
@@ -87,25 +89,25 @@ class Run:
         run.metrics = Metrics(run.dir, cfg.logger.backends, cfg.logger)
         # Rows past the checkpoint were written after it; the resumed run writes them again.
         run.metrics.truncate_after(run.frames)
+        CsvTable(run.dir / "milestones.csv").truncate_after(run.frames)
         return run
 
     @property
     def ckpt_dir(self) -> Path:
         return self.dir / "checkpoints"
 
-    @property
-    def resumed(self) -> bool:
-        return self._payload is not None
-
-    def env_fn(self, seed_offset: int = 0) -> functools.partial:
-        """Picklable env factory for collectors (worker processes build their own env)."""
+    def env_fn(self, seed_offset: int = 0, single_world: bool = False) -> functools.partial:
+        """Picklable env factory for collectors (worker processes build their own env);
+        `single_world` builds one world of a batched env (evaluation episodes)."""
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
+        if single_world and "num_worlds" in env_cfg:
+            env_cfg["num_worlds"] = 1
         seed = int(self.cfg.seed) + seed_offset + self.frames
         return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
 
-    def make_env(self, seed_offset: int = 0) -> EnvBase:
+    def make_env(self, seed_offset: int = 0, single_world: bool = False) -> EnvBase:
         """Build an env in this process; the first call fixes the env's transform state."""
-        env = self.env_fn(seed_offset)()
+        env = self.env_fn(seed_offset, single_world)()
         if not self.env_state:
             self.env_state = get_env_state(env)
         names = getattr(getattr(env, "base_env", env), "reward_term_names", None)
@@ -120,23 +122,28 @@ class Run:
         eval_policy: TensorDictModuleBase,
         buffer: Any = None,
     ) -> None:
-        """Register what a checkpoint holds; on resume, load it all back now."""
+        """Register what a checkpoint holds; on resume, load it all back now (first call
+        only: a staged recipe calls this again at each stage with new modules)."""
         self.modules, self.optims = dict(modules), dict(optims)
         self.eval_policy, self.buffer = eval_policy, buffer
         if self._payload is None:
             return
-        p = self._payload
+        p, self._payload = self._payload, None
         _load_named(self.modules, p["modules"], "module")
         _load_named(self.optims, p["optims"], "optimiser")
         ckpt.set_rng_state(p["rng"])
         if buffer is not None and p.get("buffer_dir"):
             buffer.loads(self.ckpt_dir / p["buffer_dir"])
 
-    def collector(self, policy: TensorDictModuleBase, random_frames: int = 0):
+    def collector(
+        self, policy: TensorDictModuleBase, random_frames: int = 0, until: int | None = None
+    ):
+        """Collector for the frames from now to `until` (default: total_frames)."""
         self._clock = time.perf_counter()
-        return make_collector(
-            self.cfg, self.env_fn(), policy, self.frames, self.device, random_frames
-        )
+        cfg = self.cfg
+        if until is not None:
+            cfg = OmegaConf.merge(cfg, {"total_frames": int(until)})
+        return make_collector(cfg, self.env_fn(), policy, self.frames, self.device, random_frames)
 
     @property
     def done(self) -> bool:
@@ -153,8 +160,10 @@ class Run:
         losses: Mapping[str, float] | None = None,
         updates: int = 0,
         **extra: float,
-    ) -> None:
-        """Count the batch, write its metrics row, then evaluate/checkpoint if due."""
+    ) -> dict[str, float] | None:
+        """Count the batch, write its metrics row, then evaluate/checkpoint if due.
+
+        Returns the evaluation result when one ran."""
         before = self.frames
         self.frames += batch.numel()
         self.updates += updates
@@ -175,11 +184,13 @@ class Run:
         self.metrics.log_train(row)
         self._progress(row)
         every_eval, every_ckpt = int(self.cfg.eval_every), int(self.cfg.checkpoint_every)
+        result = None
         if _crossed(before, self.frames, every_eval) or (self.done and every_eval > 0):
-            self.evaluate()
+            result = self.evaluate()
         if _crossed(before, self.frames, every_ckpt) or self.done:
             self.save()
         self._clock = time.perf_counter()  # eval/checkpoint time is not counted as fps
+        return result
 
     def _progress(self, row: Mapping[str, Any]) -> None:
         if not self.cfg.get("progress", True):
@@ -195,7 +206,7 @@ class Run:
     # ---- evaluation and checkpoints ----------------------------------------------------
     def evaluate(self) -> dict[str, float]:
         if self._eval_env is None:
-            self._eval_env = self.make_env(seed_offset=1_000_003)
+            self._eval_env = self.make_env(seed_offset=1_000_003, single_world=True)
         result = evaluate_policy(
             self._eval_env, self.eval_policy, int(self.cfg.eval_episodes), _max_steps(self.cfg)
         )
@@ -215,6 +226,7 @@ class Run:
             "best_return": self.best_return,
             "env_state": self.env_state,
             "modules": {k: m.state_dict() for k, m in self.modules.items()},
+            "extra": self.extra,
         }
         if with_training_state:
             payload["optims"] = {k: o.state_dict() for k, o in self.optims.items()}
