@@ -1,7 +1,8 @@
 """Learning benchmark of the baseline recipes on Pendulum-v1 (issue 2's bar: sac mean eval
 return above -400 within 20k frames).
 
-Runs `python -m loco.train` for each recipe and seed, then writes the eval curves to
+Runs `python -m loco.train` for each recipe and seed (a finished run in --workdir is
+reused), then writes the eval curves to
 `benchmarks/results/pendulum_learning.csv` and a summary to `pendulum_learning.md`.
 
     python benchmarks/pendulum_learning.py [--algos sac ddpg ppo] [--seeds 0 1 2]
@@ -20,7 +21,7 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
-BUDGET = {"sac": 20_000, "ddpg": 20_000, "ppo": 300_000}
+BUDGET = {"sac": 20_000, "ddpg": 20_000, "ppo": 307_200}  # multiples of frames_per_batch
 EVAL_EVERY = {"sac": 2_000, "ddpg": 2_000, "ppo": 20_480}
 
 
@@ -31,9 +32,13 @@ def run_one(algo: str, seed: int, workdir: Path) -> pd.DataFrame:
         f"seed={seed}", f"total_frames={BUDGET[algo]}", f"eval_every={EVAL_EVERY[algo]}",
         "eval_episodes=10", "progress=false", f"hydra.run.dir={run_dir}",
     ]
-    start = time.perf_counter()
-    subprocess.run(cmd, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
-    elapsed = time.perf_counter() - start
+    done = run_dir / "eval.csv"
+    if done.is_file() and pd.read_csv(done).frames.max() == BUDGET[algo]:
+        elapsed = float(pd.read_csv(run_dir / "metrics.csv").wall_time.iloc[-1])  # reuse
+    else:
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+        elapsed = time.perf_counter() - start
     curve = pd.read_csv(run_dir / "eval.csv")
     curve.insert(0, "seed", seed)
     curve.insert(0, "algo", algo)

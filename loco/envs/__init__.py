@@ -16,6 +16,12 @@ from torchrl.envs import EnvBase
 from loco.imports import import_object
 
 
+def _register_gym_ids() -> None:
+    from loco.envs.gym_task import register_all
+
+    register_all()
+
+
 def make_env(
     env_cfg: DictConfig | Mapping[str, Any],
     seed: int | None = None,
@@ -33,3 +39,6 @@ def env_state(env: EnvBase) -> dict[str, Any]:
     """The transform state to ship to workers and checkpoints (empty without transforms)."""
     transform = getattr(env, "transform", None)
     return dict(transform.state_dict()) if transform is not None else {}
+
+
+_register_gym_ids()  # loco/Stand-v0, loco/Walk-v0, loco/WalkPlanar-v0, loco/AmputeeWalk-v0

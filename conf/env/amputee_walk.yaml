@@ -1,0 +1,26 @@
+# AmputeeWalk (paper 002) on the transfemoral amputee (15 muscles + powered knee/ankle).
+name: amputee_walk
+factory: loco.envs.mujoco_batch:make_loco_env
+task: amputee_walk
+body: transfemoral_amputee  # assets/models/bodies/<body>.yaml (or a path to your own)
+terrain: flat               # flat | uneven (paper 002 Table 2.3 terrain)
+mjcf: null                  # override the scene file (e.g. transfemoral_amputee_strong.xml)
+num_worlds: 1               # worlds stepped per env (batch_size [N]); N frames per env step
+control_dt: 0.01            # s per action
+max_episode_steps: 1000
+fall_height: 0.6            # m, pelvis height that ends the episode ("alive", Eq. 3.2)
+init_noise: 0.0
+gait_reference: null        # path for loco.data.reference.load_gait_reference (null: its default)
+gait_reference_array: null  # or inline {names: [...], positions: [[...]], velocities: [[...]]}
+imitation:
+  joints: [hip_flexion_r, knee_angle_r, ankle_angle_r, hip_flexion_l, knee_angle_l, ankle_angle_l]
+  alpha_pos: 10.0           # 1/rad^2 in exp(-alpha L) (Eq. 3.3; not given in paper 002: assumed)
+  alpha_vel: 0.1            # s^2/rad^2 (assumed)
+  phase0: 0.0               # gait phase at reset
+reward:
+  terms:                    # Eq. 3.4: 0.6 imitation + 0.4 goal
+    imitation_pos: 0.6
+    imitation_vel: 0.6
+    distance: 0.4
+    alive: 0.4
+  normalise: []

@@ -1,0 +1,135 @@
+"""N MuJoCo worlds of one model, stepped in one Python loop, with batched state buffers.
+
+`BatchSim` is the one interface that hides the stepping (a MuJoCo Warp/MJX backend would
+replace it, see ../shared/DESIGN.md "Scale"). After each control step it copies the raw
+state every task needs (``qpos``, ``qvel``, ``act``, actuator force/length/velocity,
+``sensordata``, and optionally ``xpos``/``site_xpos``) into preallocated ``[N, ...]`` numpy
+buffers, so observations and reward terms are computed vectorised over the worlds.
+
+Physics instabilities are detected per world without crashing: a non-finite value in the
+gathered state, or a MuJoCo warning counter (``data.warning[*].number``: bad qacc, contact
+or constraint buffer full, ...) that grew during the step. Such a world is flagged in
+``unstable`` (the env ends its episode as truncated) and its buffers are zeroed so no NaN
+leaves the simulator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+# MjData fields a task may ask to gather (all have a leading per-model dimension).
+GATHERABLE = (
+    "qpos", "qvel", "act", "actuator_force", "actuator_length", "actuator_velocity",
+    "sensordata", "xpos", "site_xpos", "qacc",
+)
+
+
+class BatchSim:
+    """``n`` `MjData` of one `MjModel`; `step` applies controls and runs `substeps` mj_steps."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        n: int,
+        control_dt: float = 0.01,
+        fields: Sequence[str] = ("qpos", "qvel", "act", "actuator_force", "actuator_length",
+                                 "actuator_velocity", "sensordata"),
+    ) -> None:
+        if n < 1:
+            raise ValueError(f"number of worlds must be >= 1, got {n}")
+        self.model, self.n = model, int(n)
+        ratio = control_dt / model.opt.timestep
+        self.substeps = int(round(ratio))
+        if self.substeps < 1 or abs(ratio - self.substeps) > 1e-6:
+            raise ValueError(
+                f"control_dt={control_dt} is not a multiple of the model timestep "
+                f"{model.opt.timestep}"
+            )
+        self.control_dt = float(control_dt)
+        self.datas = [mujoco.MjData(model) for _ in range(self.n)]
+        unknown = sorted(set(fields) - set(GATHERABLE))
+        if unknown:
+            raise ValueError(f"cannot gather MjData fields {unknown}; choose from {GATHERABLE}")
+        self.fields = tuple(dict.fromkeys(("qpos", "qvel", "act", *fields)))
+        d0 = self.datas[0]
+        # qpos, qvel, act come in one mj_getState call into `_state` rows (views in `buf`)
+        self._spec = mujoco.mjtState.mjSTATE_QPOS | mujoco.mjtState.mjSTATE_QVEL \
+            | mujoco.mjtState.mjSTATE_ACT
+        self._state = np.zeros((self.n, mujoco.mj_stateSize(model, self._spec)))
+        nq, nv = model.nq, model.nv
+        self.buf: dict[str, np.ndarray] = {
+            "qpos": self._state[:, :nq], "qvel": self._state[:, nq:nq + nv],
+            "act": self._state[:, nq + nv:],
+        }
+        rest = [f for f in self.fields if f not in self.buf]
+        self.buf.update({f: np.zeros((self.n, *getattr(d0, f).shape)) for f in rest})
+        self._rows = list(self._state)
+        # (destination row view, source array) pairs: the rest of the gather is plain copyto.
+        self._pairs = [
+            [(self.buf[f][i], getattr(d, f)) for f in rest] for i, d in enumerate(self.datas)
+        ]
+        self._ctrl = [d.ctrl for d in self.datas]
+        self._warn_src = [d.warning.number for d in self.datas]
+        self._warn = np.zeros((self.n, len(self._warn_src[0])), np.int64)
+        self._warn_before = np.zeros_like(self._warn)
+        self.ctrl_low = model.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_high = model.actuator_ctrlrange[:, 1].copy()
+        self.unstable = np.zeros(self.n, bool)
+        self.unstable_count = 0
+
+    # ---- stepping ------------------------------------------------------------------------
+    def step(self, ctrl: np.ndarray) -> np.ndarray:
+        """Apply ``ctrl`` [N, nu] (clipped to the ctrl range), step, gather; return `unstable`."""
+        ctrl = np.clip(ctrl, self.ctrl_low, self.ctrl_high)
+        model, k, step, copyto = self.model, self.substeps, mujoco.mj_step, np.copyto
+        warn, warn_src, ctrls, pairs = self._warn, self._warn_src, self._ctrl, self._pairs
+        get_state, spec, rows = mujoco.mj_getState, self._spec, self._rows
+        for i, d in enumerate(self.datas):
+            copyto(ctrls[i], ctrl[i])
+            step(model, d, k)
+            get_state(model, d, rows[i], spec)
+            for dst, src in pairs[i]:
+                copyto(dst, src)
+            copyto(warn[i], warn_src[i])
+        self._check()
+        return self.unstable
+
+    def _check(self) -> None:
+        bad = self._warn.sum(1) > self._warn_before.sum(1)
+        bad |= ~np.isfinite(self._state).all(1)
+        self.unstable = bad
+        if bad.any():
+            self.unstable_count += int(bad.sum())
+            self._state[bad] = 0.0
+            for b in self.buf.values():
+                b[bad] = 0.0
+        self._warn_before[:] = self._warn
+
+    # ---- resets --------------------------------------------------------------------------
+    def reset_worlds(
+        self,
+        idx: Sequence[int] | np.ndarray,
+        qpos: np.ndarray,
+        qvel: np.ndarray | None = None,
+        act: np.ndarray | None = None,
+    ) -> None:
+        """Reset worlds ``idx`` to (qpos, qvel, act) rows, run mj_forward and gather."""
+        model = self.model
+        for j, i in enumerate(np.asarray(idx, int)):
+            d = self.datas[i]
+            mujoco.mj_resetData(model, d)
+            d.qpos[:] = qpos[j]
+            if qvel is not None:
+                d.qvel[:] = qvel[j]
+            if act is not None and model.na:
+                d.act[:] = act[j]
+            mujoco.mj_forward(model, d)
+            mujoco.mj_getState(model, d, self._rows[i], self._spec)
+            for dst, src in self._pairs[i]:
+                np.copyto(dst, src)
+            np.copyto(self._warn[i], self._warn_src[i])
+            self._warn_before[i] = self._warn[i]
+        self.unstable[np.asarray(idx, int)] = False

@@ -1,0 +1,135 @@
+"""AmputeeWalk task, paper 002: the transfemoral amputee walks, imitating a reference gait.
+
+Controls (17): 15 muscle excitations in [0, 1] and the prosthetic knee and ankle motors in
+[-1, 1], in the body YAML's actuator order. Observation (Table 3.1, 88 values):
+``pelvis`` 9 (L2M pelvis state), ``grf`` 6 (per foot, L2M frame, / body weight),
+``joint_pos`` 8 and ``joint_vel`` 8 (hip abduction, hip, knee, ankle per leg, L2M signs),
+``muscle`` 45 (15 forces / F0, 15 lengths / L0, 15 velocities / L0, body order) and
+``actuators`` 12 (per motor: force, speed, control, activation, power = force x speed,
+stress = force / peak force). Flat or uneven terrain (``terrain``).
+
+Reward terms (`loco.rewards.imitation`, weights in conf/env/amputee_walk.yaml): imitation
+of the reference gait's hip/knee/ankle positions and velocities at the gait phase
+``t * dt / period`` (Eq. 3.3), distance travelled and alive (Eq. 3.2), 0.6 / 0.4 (Eq. 3.4).
+The reference comes from ``gait_reference_array`` (``{names, positions [T, J], velocities
+[T, J]}``, 100 Hz) when given, else ``loco.data.reference.load_gait_reference(
+gait_reference)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from loco.envs.body import BodySpec
+from loco.envs.l2m_state import L2MBody
+from loco.envs.sim import BatchSim
+from loco.envs.tasks.base import Task
+
+
+class _InlineGait:
+    """A reference cycle given inline in the config (tests, quick experiments)."""
+
+    def __init__(self, raw: Mapping[str, Any], dt: float) -> None:
+        self.dt = dt
+        self.names = list(raw["names"])
+        self.positions = np.asarray(raw["positions"], float)
+        self.velocities = np.asarray(raw["velocities"], float)
+
+    def at_phase(self, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        i = np.floor(np.asarray(phase) * len(self.positions)).astype(int) % len(self.positions)
+        return self.positions[i], self.velocities[i]
+
+
+def load_gait(cfg: Mapping[str, Any]):
+    """The reference gait cycle (see module docs)."""
+    dt = float(cfg.get("control_dt", 0.01))
+    if cfg.get("gait_reference_array") is not None:
+        return _InlineGait(cfg["gait_reference_array"], dt)
+    try:
+        from loco.data.reference import load_gait_reference
+    except ImportError as e:
+        raise ImportError(f"the imitation terms need a reference gait: loco.data is not "
+                          f"available ({e}); set env.gait_reference_array") from e
+    ref = load_gait_reference(cfg.get("gait_reference"))
+    if abs(float(ref.dt) - dt) > 1e-9:
+        raise ValueError(f"gait reference dt={ref.dt} differs from the control step {dt}")
+    return ref
+
+
+class AmputeeWalkTask(Task):
+    name = "amputee_walk"
+
+    def __init__(self, cfg: Mapping[str, Any], body: BodySpec, n: int) -> None:
+        super().__init__(cfg, body, n)
+        m = self.model
+        self.l2m = L2MBody(body)
+        self.fall_height = float(cfg.get("fall_height", 0.6))
+        imit = dict(cfg.get("imitation") or {})
+        self.alpha_pos = float(imit.get("alpha_pos", 10.0))
+        self.alpha_vel = float(imit.get("alpha_vel", 0.1))
+        joints = list(imit.get("joints") or [])
+        self.gait = load_gait(cfg)
+        missing = [j for j in joints if j not in self.gait.names or j not in body.joints]
+        if missing:
+            raise KeyError(f"imitation joints {missing} are not in the reference "
+                           f"({self.gait.names}) or the body ({body.joints})")
+        self.ref_cols = np.array([self.gait.names.index(j) for j in joints], int)
+        self.q_adr = np.array([m.joint(j).qposadr[0] for j in joints], int)
+        self.v_adr = np.array([m.joint(j).dofadr[0] for j in joints], int)
+        self.period = len(self.gait.positions) * self.control_dt
+        self.phase0 = float(imit.get("phase0", 0.0))
+        self.mus = np.asarray(body.muscle_ids, int)
+        self.mot = np.asarray(body.motor_ids, int)
+        self.mot_act = np.array([m.actuator_actadr[a] for a in self.mot], int)
+        gain, gear = m.actuator_gainprm[self.mot, 0], m.actuator_gear[self.mot, 0]
+        self.mot_peak = np.abs(gain * gear)
+        self.prev_x = np.zeros(n)
+        nm = len(self.mus)
+        self.groups = {
+            "pelvis": (9, lambda s: s.q["pelvis"]),
+            "grf": (6, lambda s: np.concatenate([s.q["r_leg"][:, :3], s.q["l_leg"][:, :3]], 1)),
+            "joint_pos": (8, lambda s: s.joint_pos),
+            "joint_vel": (8, lambda s: s.joint_vel),
+            "muscle": (3 * nm, lambda s: s.muscle),
+            "actuators": (6 * len(self.mot), lambda s: s.actuators),
+        }
+
+    def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
+        super().reset(sim, idx)
+        self.prev_x[idx] = sim.buf["qpos"][idx, self.l2m.root_q[0]]
+
+    def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
+        b = sim.buf
+        q = self.l2m.compute(b)
+        f = -b["actuator_force"][:, self.mus] / self.l2m.f0[self.mus]
+        ln = (b["actuator_length"][:, self.mus] - self.l2m.lt[self.mus]) / self.l2m.l0[self.mus]
+        vel = b["actuator_velocity"][:, self.mus] / self.l2m.l0[self.mus]
+        force, speed = b["actuator_force"][:, self.mot], b["actuator_velocity"][:, self.mot]
+        ctrl = np.clip(action[:, self.mot], sim.ctrl_low[self.mot], sim.ctrl_high[self.mot])
+        acts = np.stack([force, speed, ctrl, b["act"][:, self.mot_act], force * speed,
+                         force / self.mot_peak], 2).reshape(self.n, -1)
+        phase = (self.t * self.control_dt / self.period + self.phase0) % 1.0
+        q_ref, qd_ref = self.gait.at_phase(phase)
+        x = q["root_q"][:, 0]
+        return SimpleNamespace(
+            n=self.n, q=q, action=action,
+            joint_pos=np.concatenate([q["joints_r"][0], q["joints_l"][0]], 1),
+            joint_vel=np.concatenate([q["joints_r"][1], q["joints_l"][1]], 1),
+            muscle=np.concatenate([f, ln, vel], 1), actuators=acts,
+            imit_q=b["qpos"][:, self.q_adr], imit_qd=b["qvel"][:, self.v_adr],
+            imit_q_ref=np.asarray(q_ref)[:, self.ref_cols],
+            imit_qd_ref=np.asarray(qd_ref)[:, self.ref_cols],
+            imit_alpha_pos=self.alpha_pos, imit_alpha_vel=self.alpha_vel,
+            pelvis_dx=x - self.prev_x, pelvis_x=x,
+        )
+
+    def terminated(self, s: SimpleNamespace) -> np.ndarray:
+        return s.q["root_q"][:, 1] < self.fall_height
+
+    def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
+        if idx is None:
+            self.prev_x[:] = s.pelvis_x

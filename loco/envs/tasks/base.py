@@ -1,0 +1,121 @@
+"""The task seam: observation groups, reward state, termination, resets, episode length.
+
+A `Task` works on all N worlds of a `BatchSim` at once. Per control step the env calls
+``s = task.state(sim, action)`` (a namespace of ``[N, ...]`` arrays, side-effect free),
+evaluates the observation groups ``task.groups`` (name -> function of ``s``), the reward
+terms of ``task.reward`` (`loco.rewards.RewardSpec`) and ``task.terminated(s)``, then
+``task.commit(s, idx)`` to advance per-world task memory (previous angles, footstep
+accumulators, targets). ``task.reset(sim, idx)`` puts worlds ``idx`` in their initial state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from types import SimpleNamespace
+from typing import Any
+
+import mujoco
+import numpy as np
+import yaml
+
+from loco.envs.body import BodySpec, load_body
+from loco.envs.sim import BatchSim
+from loco.paths import assets_dir
+from loco.rewards import RewardSpec
+
+GroupFn = Callable[[SimpleNamespace], np.ndarray]
+
+
+def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
+    """Body named by ``cfg.body`` (a YAML in assets/models/bodies/ or a path) on ``cfg.terrain``.
+
+    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model.
+    """
+    models = assets_dir() / "models"
+    name = str(cfg.get("body", "gait14dof22musc"))
+    spec_path = models / "bodies" / f"{name}.yaml"
+    if not spec_path.is_file():
+        from pathlib import Path
+
+        spec_path = Path(name)
+    raw = yaml.safe_load(spec_path.read_text())
+    mjcf = cfg.get("mjcf")
+    if not mjcf:
+        terrain = str(cfg.get("terrain", "flat"))
+        scenes = raw.get("mjcf", {})
+        if terrain not in scenes:
+            raise KeyError(f"body {name} has no {terrain!r} scene; choose from {list(scenes)}")
+        mjcf = models / scenes[terrain]
+    return load_body(mjcf, raw)
+
+
+class Task:
+    """Base class; subclasses set `groups`, `fields` and implement the hooks."""
+
+    name = "task"
+    fields: tuple[str, ...] = ("qpos", "qvel", "act", "actuator_force", "actuator_length",
+                               "actuator_velocity", "sensordata")
+
+    def __init__(self, cfg: Mapping[str, Any], body: BodySpec, n: int) -> None:
+        self.cfg, self.body, self.n = cfg, body, int(n)
+        self.model: mujoco.MjModel = body.model
+        self.episode_steps = int(cfg.get("max_episode_steps") or 1000)
+        self.control_dt = float(cfg.get("control_dt", 0.01))
+        self.reward = RewardSpec.from_config(cfg.get("reward") or {})
+        self.groups: dict[str, tuple[int, GroupFn]] = {}
+        self.rng = np.random.default_rng()
+        self.t = np.zeros(self.n, np.int64)  # control steps since reset, per world
+
+    def seed(self, seed: int | None) -> None:
+        """Seed the task's random draws (initial noise, targets, random observations)."""
+        self.rng = np.random.default_rng(seed)
+
+    # ---- to override ---------------------------------------------------------------------
+    def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
+        raise NotImplementedError
+
+    def terminated(self, s: SimpleNamespace) -> np.ndarray:
+        return np.zeros(self.n, bool)
+
+    def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
+        """Advance per-world memory after a step (``idx=None``: all worlds)."""
+
+    def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(qpos, qvel, act) rows for worlds ``idx``: the body's keyframe plus ``init_noise``."""
+        m, k = self.model, len(idx)
+        key = self.body.keyframe
+        if key is not None:
+            kid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, key)
+            qpos0, qvel0 = m.key_qpos[kid].copy(), m.key_qvel[kid].copy()
+            act0 = m.key_act[kid].copy() if m.na else np.zeros(0)
+        else:
+            qpos0, qvel0, act0 = m.qpos0.copy(), np.zeros(m.nv), np.zeros(m.na)
+        qpos = np.tile(qpos0, (k, 1))
+        noise = float(self.cfg.get("init_noise", 0.0))
+        if noise:
+            jq = self.body.joint_qpos
+            qpos[:, jq] += self.rng.uniform(-noise, noise, (k, len(jq)))
+        return qpos, np.tile(qvel0, (k, 1)), np.tile(act0, (k, 1))
+
+    def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
+        """Initial state for worlds ``idx``; subclasses extend it to reset their memory."""
+        qpos, qvel, act = self.initial_state(idx)
+        sim.reset_worlds(idx, qpos, qvel, act)
+        self.t[idx] = 0
+
+    # ---- helpers -------------------------------------------------------------------------
+    @property
+    def group_sizes(self) -> dict[str, int]:
+        return {g: size for g, (size, _) in self.groups.items()}
+
+    @property
+    def obs_dim(self) -> int:
+        return sum(self.group_sizes.values())
+
+    def config_dict(self) -> dict[str, Any]:
+        """What the env exposes about its task (term names and weights, groups, length)."""
+        return {
+            "task": self.name, "episode_steps": self.episode_steps,
+            "reward_terms": list(self.reward.names), "reward_weights": self.reward.as_dict(),
+            "obs_groups": self.group_sizes,
+        }

@@ -1,0 +1,159 @@
+"""Walk task, paper 000 section 2.1 with osim-rl L2M2019 semantics.
+
+Observation (339 values): ``pelvis`` 9, ``r_leg`` 44, ``l_leg`` 44 (the 97-value L2M body
+state, `loco.envs.l2m_state`), then ``v_tgt`` 242 (the 2 x 11 x 11 body-frame target field,
+`loco.envs.vtgt`). osim-rl's flat vector puts ``v_tgt`` first; here the body state comes
+first so ``observation[..., :97]`` is the paper's teacher input. 22 excitations in [0, 1]
+in the body YAML's actuator order. Episode: ``max_episode_steps`` (1000; osim-rl uses 2500
+at difficulty 3); terminated when the pelvis height is below ``fall_height`` (0.6 m).
+
+Reward state for `loco.rewards`: L2M footstep accumulators (a new footstep is a foot whose
+vertical GRF rises above 5 % of body weight), ``v_body`` / ``v_tgt`` (pelvis horizontal
+velocity, target velocity at the pelvis), head/feet positions relative to the pelvis
+(Eq. 11), ``action``, and the pelvis IMU roll/pitch/yaw with the reference at each world's
+time (Eq. 10). The IMU reference is read from ``imu_reference_array`` ([T, 3] roll, pitch,
+yaw, rad, at 100 Hz) when given, else ``loco.data.reference.load_imu_reference(
+imu_reference)``; it is only loaded when an ``imu_*`` term is in the reward.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import SimpleNamespace
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from loco.envs.body import BodySpec
+from loco.envs.l2m_state import L2MBody
+from loco.envs.sim import BatchSim
+from loco.envs.tasks.base import Task
+from loco.envs.vtgt import VTgtField
+
+CONTACT = 0.05  # fraction of body weight that counts as foot contact (osim-rl)
+
+
+def quat_to_rpy(q: np.ndarray) -> np.ndarray:
+    """Roll (x), pitch (y), yaw (z) [N, 3] of unit quaternions [N, 4] (w, x, y, z), ZYX order."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], 1)
+
+
+def load_imu_reference(cfg: Mapping[str, Any]) -> np.ndarray:
+    """[T, 3] roll, pitch, yaw (rad, 100 Hz) from the config (see module docs)."""
+    arr = cfg.get("imu_reference_array")
+    if arr is not None:
+        ref = np.asarray(arr, dtype=float)
+    else:
+        try:
+            from loco.data.reference import load_imu_reference as load
+        except ImportError as e:
+            raise ImportError(
+                "the imu_* reward terms need a reference: loco.data is not available "
+                f"({e}); set env.imu_reference_array or drop the imu terms"
+            ) from e
+        r = load(cfg.get("imu_reference"))
+        if abs(float(r.dt) - float(cfg.get("control_dt", 0.01))) > 1e-9:
+            raise ValueError(f"IMU reference dt={r.dt} differs from the control step")
+        ref = np.stack([np.asarray(r.roll), np.asarray(r.pitch), np.asarray(r.yaw)], 1)
+    if ref.ndim != 2 or ref.shape[1] != 3 or len(ref) == 0 or not np.isfinite(ref).all():
+        raise ValueError(f"IMU reference must be a finite [T, 3] array, got shape {ref.shape}")
+    return ref
+
+
+class WalkTask(Task):
+    name = "walk"
+
+    def __init__(self, cfg: Mapping[str, Any], body: BodySpec, n: int) -> None:
+        super().__init__(cfg, body, n)
+        self.l2m = L2MBody(body)
+        m = self.model
+        self.positions = "crossing_legs" in self.reward.names  # gather xpos only if needed
+        if self.positions:
+            self.fields = Task.fields + ("xpos", "site_xpos")
+        self.fall_height = float(cfg.get("fall_height", 0.6))
+        self.field = VTgtField(
+            n, int(cfg.get("difficulty", 1)), float(cfg.get("field_spacing", 0.5)),
+            tuple(cfg.get("sink_r", (5.0, 7.0))), rng=self.rng,
+        )
+        names = cfg.get("parts") or {}
+        bid = lambda k, d: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.get(k, d))  # noqa: E731
+        self.pelvis_body, self.foot_l, self.foot_r = (
+            bid("pelvis", "pelvis"), bid("foot_l", "toes_l"), bid("foot_r", "toes_r"))
+        self.head_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, names.get("head", "head"))
+        if min(self.pelvis_body, self.foot_l, self.foot_r, self.head_site) < 0:
+            raise ValueError(f"body {body.name} lacks the parts {dict(names)} the walk task reads")
+        s = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, body.imu.get("framequat", "imu_quat"))
+        self.quat_adr = int(m.sensor_adr[s])
+        imu_terms = [t for t in self.reward.names if t.startswith("imu_")]
+        self.imu_ref = load_imu_reference(cfg) if imu_terms else np.zeros((1, 3))
+        self.contact = np.ones((n, 2), bool)
+        self.acc_t = np.zeros(n)
+        self.acc_v = np.zeros((n, 2))
+        self.acc_e = np.zeros(n)
+        self.groups = {
+            "pelvis": (9, lambda s: s.q["pelvis"]),
+            "r_leg": (44, lambda s: s.q["r_leg"]),
+            "l_leg": (44, lambda s: s.q["l_leg"]),
+            "v_tgt": (242, lambda s: s.v_tgt_field.reshape(self.n, -1)),
+        }
+
+    def seed(self, seed: int | None) -> None:
+        super().seed(seed)
+        self.field.rng = self.rng
+
+    def _pose(self, q: dict[str, np.ndarray]) -> np.ndarray:
+        rq = q["root_q"]  # OpenSim: x forward, z right -> pose (x, y = left, yaw)
+        return np.stack([rq[:, 0], -rq[:, 2], rq[:, 5]], 1)
+
+    def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
+        super().reset(sim, idx)
+        q = self.l2m.compute(sim.buf)
+        self.field.reset(idx, self._pose(q)[idx])
+        self.contact[idx] = True
+        self.acc_t[idx], self.acc_v[idx], self.acc_e[idx] = 0.0, 0.0, 0.0
+
+    def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
+        q = self.l2m.compute(sim.buf)
+        dt = self.control_dt
+        pose = self._pose(q)
+        rv = q["root_v"]
+        v_body = np.stack([rv[:, 0], -rv[:, 2]], 1)
+        v_tgt = self.field.at(pose[:, None, :2])[:, 0]
+        contact = np.stack([q["grf_r"][:, 2], q["grf_l"][:, 2]], 1) > CONTACT
+        new = (contact & ~self.contact).any(1)
+        if self.positions:
+            xpos, sxp = sim.buf["xpos"], sim.buf["site_xpos"]
+            pelvis = xpos[:, self.pelvis_body]
+            rel = dict(head_rel=sxp[:, self.head_site] - pelvis,
+                       foot_l_rel=xpos[:, self.foot_l] - pelvis,
+                       foot_r_rel=xpos[:, self.foot_r] - pelvis)
+        else:
+            rel = {}
+        quat = sim.buf["sensordata"][:, self.quat_adr:self.quat_adr + 4]
+        t_ref = np.minimum(self.t, len(self.imu_ref) - 1)
+        return SimpleNamespace(
+            n=self.n, q=q, pose=pose, action=action, v_body=v_body, v_tgt=v_tgt,
+            v_tgt_field=self.field.local(pose), contact=contact, footstep_new=new,
+            step_duration=self.acc_t + dt, step_del_v=self.acc_v + (v_body - v_tgt) * dt,
+            step_effort=self.acc_e + (q["activation"] ** 2).sum(1) * dt,
+            activation=q["activation"], imu_rpy=quat_to_rpy(quat),
+            imu_ref_rpy=self.imu_ref[t_ref], **rel,
+        )
+
+    def terminated(self, s: SimpleNamespace) -> np.ndarray:
+        return s.q["root_q"][:, 1] < self.fall_height
+
+    def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
+        if idx is not None:  # after a reset: memory was set in `reset`
+            return
+        keep = ~s.footstep_new
+        self.acc_t = np.where(keep, s.step_duration, 0.0)
+        self.acc_v = np.where(keep[:, None], s.step_del_v, 0.0)
+        self.acc_e = np.where(keep, s.step_effort, 0.0)
+        self.contact = s.contact
+        self.field.update(s.pose, self.control_dt)

@@ -1,0 +1,33 @@
+"""AmputeeWalk terms, paper 002 Eq. 3.2-3.4: imitation of a reference gait plus the goal.
+
+Imitation (Eq. 3.3): per joint j (hip, knee, ankle of both legs) R = exp(-alpha L) with
+L = (x_obs - x_ref)^2, summed over joints, for positions and for velocities. Goal
+(Eq. 3.2): distance travelled plus alive; Eq. 3.4 weights them 0.6 / 0.4 (config).
+State attributes: ``imit_q``, ``imit_q_ref``, ``imit_qd``, ``imit_qd_ref`` [N, J],
+``imit_alpha_pos``, ``imit_alpha_vel`` (floats), ``pelvis_dx`` [N] (forward displacement of
+the pelvis during the step, m).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from loco.rewards import term
+
+
+@term("imitation_pos")
+def imitation_pos(s) -> np.ndarray:
+    """sum_j exp(-alpha_pos (q_j - q_ref_j)^2) (Eq. 3.3, positions)."""
+    return np.exp(-s.imit_alpha_pos * (s.imit_q - s.imit_q_ref) ** 2).sum(1)
+
+
+@term("imitation_vel")
+def imitation_vel(s) -> np.ndarray:
+    """sum_j exp(-alpha_vel (qd_j - qd_ref_j)^2) (Eq. 3.3, velocities)."""
+    return np.exp(-s.imit_alpha_vel * (s.imit_qd - s.imit_qd_ref) ** 2).sum(1)
+
+
+@term("distance")
+def distance(s) -> np.ndarray:
+    """Reward_distance: forward pelvis displacement in this step, m (Eq. 3.2)."""
+    return np.asarray(s.pelvis_dx, dtype=float)

@@ -1,0 +1,137 @@
+"""Paper 004's coordinated multi-policy actor and staged DDPG training."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+import torch
+from conftest import make_cfg, train_in_process
+from tensordict import TensorDict
+from torchrl.objectives import DDPGLoss
+
+from loco.algos import ddpg_coord
+from loco.loop.config import prepare_config
+from loco.loop.run import Run
+from loco.models.coordination import CoordinatedActor
+
+STAGES = ("algo.stages=[{name: p0, kind: train_policy, policy: 0, frames: 200, random_frames: "
+          "100}, {name: p1, kind: train_policy, policy: 1, frames: 200}, {name: agg, kind: "
+          "aggregate, frames: 200}, {name: exp, kind: expand, copy_from: 0, frames: 200}, "
+          "{name: ref, kind: refine, frames: 200}]")
+FAST = ["+algo=ddpg_coord", "env=gym", "total_frames=1000", "frames_per_batch=100",
+        "eval_every=100", "eval_episodes=1", "algo.milestone_episodes=2", "progress=false",
+        "buffer.batch_size=32", "algo.policy_hidden=[16]", "algo.critic_hidden=[32]", STAGES]
+
+
+def actor(k: int = 3) -> CoordinatedActor:
+    torch.manual_seed(0)
+    return CoordinatedActor([4, 2, 3], 5, torch.zeros(5), torch.ones(5), n_policies=k,
+                            latent=4, observer_hidden=[8], policy_hidden=[8], coord_hidden=[8])
+
+
+def groups(b: int = 6):
+    return torch.randn(b, 4), torch.randn(b, 2), torch.randn(b, 3)
+
+
+def test_action_is_softmax_weighted_mix_of_policies():
+    net, g = actor(), groups()
+    w = net.weights(*g)
+    assert w.shape == (6, 5, 3)
+    torch.testing.assert_close(w.sum(-1), torch.ones(6, 5))
+    mix = sum(w[..., k] * net.units[k](*g) for k in range(3))
+    torch.testing.assert_close(net(*g), mix)
+    assert ((net(*g) >= 0) & (net(*g) <= 1)).all(), "muscle excitations stay in [0, 1]"
+    net.active = 1
+    torch.testing.assert_close(net(*g), net.units[1](*g))
+
+
+def test_expanded_policy_starts_as_a_copy():
+    net, g = actor(2), groups()
+    new = net.add_unit(copy_from=0)
+    assert new == 2 and net.weights(*g).shape == (6, 5, 3)
+    assert torch.equal(net.units[2](*g), net.units[0](*g))
+    assert net.units[2].policy is not net.units[0].policy
+
+
+def test_refine_stage_keeps_policies_frozen_bitwise():
+    from tensordict.nn import TensorDictModule
+
+    from loco.models.heads import q_critic
+
+    net = actor(2)
+    td_actor = TensorDictModule(net, in_keys=["a", "b", "c"], out_keys=["action"])
+    critic = q_critic(9, 5, [16], "relu")
+    critic.in_keys = ["observation", "action"]
+    from omegaconf import OmegaConf
+
+    params = ddpg_coord.trainable(net, OmegaConf.create({"kind": "refine"}))
+    loss = DDPGLoss(td_actor, critic, delay_actor=True, delay_value=True)
+    opt = torch.optim.Adam(params, 1e-2)
+    before = {k: v.clone() for k, v in net.units.state_dict().items()}
+    coord_before = {k: v.clone() for k, v in net.coordinator.state_dict().items()}
+    a, b, c = groups(32)
+    batch = TensorDict(a=a, b=b, c=c, observation=torch.cat([a, b, c], -1),
+                       action=torch.rand(32, 5), batch_size=[32])
+    batch["next"] = batch.select("a", "b", "c", "observation").clone()
+    batch["next", "reward"] = torch.randn(32, 1)
+    batch["next", "done"] = torch.zeros(32, 1, dtype=torch.bool)
+    batch["next", "terminated"] = torch.zeros(32, 1, dtype=torch.bool)
+    for _ in range(5):
+        out = loss(batch.clone())
+        opt.zero_grad()
+        out["loss_actor"].backward()
+        opt.step()
+    for k, v in net.units.state_dict().items():
+        assert torch.equal(v, before[k]), f"frozen {k} changed"
+    assert any(not torch.equal(v, coord_before[k]) for k, v in net.coordinator.state_dict().items())
+
+
+def test_stage_schedule_runs_end_to_end_and_resets_critic_and_buffer(tmp_run, monkeypatch):
+    seen = []
+    original = Run.track
+
+    def spy(self, modules, optims, eval_policy, buffer=None):
+        seen.append((id(modules["critic"]), id(buffer), len(buffer),
+                     len(modules["actor"].module.units)))
+        return original(self, modules, optims, eval_policy, buffer)
+
+    monkeypatch.setattr(Run, "track", spy)
+    run = train_in_process(make_cfg(*FAST), tmp_run)
+    assert run.frames == 1000
+    critics, buffers = [s[0] for s in seen], [s[1] for s in seen]
+    assert len(set(critics[:3])) == 3, "each policy stage and aggregation get a new critic"
+    assert critics[3] == critics[2] and critics[4] == critics[3], "expand/refine keep it"
+    assert len(set(buffers[:3])) == 3 and buffers[4] == buffers[3] == buffers[2]
+    assert all(n == 0 for _, _, n, _ in seen[:3]), "fresh buffers start empty"
+    assert [s[3] for s in seen] == [2, 2, 2, 3, 3], "the pool grows by one at expand"
+    ms = pd.read_csv(tmp_run / "milestones.csv")
+    assert ms.milestone.tolist() == ["00_p0", "01_p1", "02_agg", "03_exp", "04_ref"]
+    assert (tmp_run / "milestones" / "04_ref.npz").is_file()
+    assert {"0", "1"} <= set(run.extra["best"]), "best state of each trained policy kept"
+
+
+def test_resume_inside_a_stage(tmp_run, monkeypatch):
+    original = Run.record
+
+    def stop_at_700(self, batch, *args, **kwargs):
+        out = original(self, batch, *args, **kwargs)
+        if self.frames == 700:
+            self.save()
+            raise KeyboardInterrupt
+        return out
+
+    monkeypatch.setattr(Run, "record", stop_at_700)
+    with pytest.raises(KeyboardInterrupt):
+        train_in_process(make_cfg(*FAST), tmp_run)
+    monkeypatch.setattr(Run, "record", original)
+    run = train_in_process(prepare_config(make_cfg(*FAST, f"resume={tmp_run}")), tmp_run)
+    assert run.frames == 1000
+    assert len(run.modules["actor"].module.units) == 3
+    assert pd.read_csv(tmp_run / "metrics.csv").frames.tolist() == list(range(100, 1001, 100))
+    assert len(pd.read_csv(tmp_run / "milestones.csv")) == 5
+
+
+def test_stage_frames_must_add_up():
+    cfg = make_cfg(*FAST[:-1], "total_frames=900", STAGES)
+    with pytest.raises(ValueError, match="add up to 1000"):
+        ddpg_coord.check_stages(cfg)

@@ -1,0 +1,364 @@
+"""The batched TorchRL env, the tasks (Stand, Walk), L2M conventions, gymnasium ids, training."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from conftest import FAST, make_cfg, train_in_process
+from torchrl.envs.utils import check_env_specs
+
+import loco.envs  # noqa: F401  (registers the gymnasium ids)
+from loco.envs import make_env
+from loco.envs.gym_task import load_env_config
+from loco.envs.l2m_state import L2MBody
+from loco.envs.mujoco_batch import MujocoBatchEnv, build_task, make_loco_env
+from loco.envs.tasks.walk import quat_to_rpy
+from loco.envs.vtgt import VTgtField
+
+TASK_DIMS = {"stand": 100, "walk": 339, "walk_planar": 339}
+
+
+def env_cfg(name: str, n: int = 3, **kw) -> dict:
+    return load_env_config(name, num_worlds=n, **kw)
+
+
+@pytest.mark.parametrize("name", list(TASK_DIMS))
+def test_check_env_specs_and_keys(name):
+    env = make_loco_env(env_cfg(name), seed=0)
+    check_env_specs(env)
+    td = env.rollout(5, break_when_any_done=False)
+    nxt = td["next"]
+    assert nxt["observation"].shape == (3, 5, TASK_DIMS[name])
+    groups = env.base_env.task.group_sizes
+    flat = torch.cat([nxt["obs", g] for g in groups], -1)
+    assert torch.equal(flat, nxt["observation"])
+    w = env.base_env.reward_weights
+    assert nxt["reward"].shape == (3, 5, 1)
+    assert torch.allclose(nxt["reward"][..., 0], nxt["reward_terms"] @ w, atol=1e-5)
+    assert nxt["reward_terms"].shape[-1] == len(env.base_env.reward_term_names)
+    assert nxt["episode_reward_terms"].shape == nxt["reward_terms"].shape
+    assert torch.allclose(nxt["episode_reward_terms"][:, -1], nxt["reward_terms"].sum(1),
+                          atol=1e-4)
+    assert nxt["step_count"][:, -1, 0].tolist() == [5, 5, 5]
+    cfg = env.base_env.task_config
+    assert cfg["reward_terms"] == env.base_env.reward_term_names
+    assert torch.isfinite(nxt["observation"]).all()
+
+
+def test_make_env_dispatch_and_training_config():
+    cfg = make_cfg("env=stand")
+    assert cfg.env.factory == "loco.envs.mujoco_batch:make_loco_env"
+    env = make_env(cfg.env, seed=1)
+    assert env.batch_size == torch.Size([1])
+
+
+def test_partial_reset_only_touches_masked_worlds():
+    env = make_loco_env(env_cfg("stand", 3), seed=0)
+    td = env.reset()
+    for _ in range(4):
+        td["action"] = torch.full((3, 22), 0.3)
+        td = env.step(td)["next"]
+    q_before = env.base_env.sim.buf["qpos"].copy()
+    td["_reset"] = torch.tensor([[False], [True], [False]])
+    out = env.reset(td)
+    q_after = env.base_env.sim.buf["qpos"]
+    assert np.array_equal(q_after[[0, 2]], q_before[[0, 2]])
+    assert not np.array_equal(q_after[1], q_before[1])
+    assert out["step_count"][:, 0].tolist() == [4, 0, 4]
+    assert env.base_env.task.t.tolist() == [4, 0, 4]
+
+
+def test_instability_truncates_that_world_and_never_leaks_nan():
+    base = MujocoBatchEnv(build_task(env_cfg("walk", 3)), seed=0)
+    td = base.reset()
+    base.sim.datas[1].qvel[:] = np.nan
+    td["action"] = torch.full((3, 22), 0.1)
+    nxt = base.step(td)["next"]
+    assert nxt["info", "unstable"][:, 0].tolist() == [False, True, False]
+    assert nxt["truncated"][:, 0].tolist() == [False, True, False]
+    assert nxt["done"][1, 0] and not nxt["terminated"][1, 0]
+    for key in ("observation", "reward", "reward_terms"):
+        assert torch.isfinite(nxt[key]).all(), key
+    assert nxt["reward_terms"][1].abs().sum() == 0
+    assert base.unstable_count == 1
+    td2, reset_td = base.step_and_maybe_reset(nxt.set("action", td["action"]))
+    assert base.task.t[1] == 0 and base.unstable_count == 1
+
+
+def test_physics_substeps_match_control_step():
+    base = MujocoBatchEnv(build_task(env_cfg("stand", 1)), seed=0)
+    assert base.sim.substeps == round(0.01 / base.sim.model.opt.timestep) == 2
+    td = base.reset()
+    t0 = base.sim.datas[0].time
+    td["action"] = torch.zeros(1, 22)
+    base.step(td)
+    assert base.sim.datas[0].time - t0 == pytest.approx(0.01)
+
+
+# ---- L2M conventions --------------------------------------------------------------------------
+def _hand_buf(body, **q):
+    m = body.model
+    buf = {"qpos": np.zeros((1, m.nq)), "qvel": np.zeros((1, m.nv)), "act": np.zeros((1, m.na)),
+           "actuator_force": np.zeros((1, m.nu)), "actuator_length": np.zeros((1, m.nu)),
+           "actuator_velocity": np.zeros((1, m.nu)), "sensordata": np.zeros((1, m.nsensordata))}
+    for name, (field, value) in q.items():
+        j = m.joint(name)
+        adr = j.qposadr[0] if field == "qpos" else j.dofadr[0]
+        buf[field][0, adr] = value
+    return buf
+
+
+def test_l2m_body_state_signs_and_frames():
+    task = build_task(env_cfg("walk", 1))
+    body = task.body
+    l2m = L2MBody(body)
+    buf = _hand_buf(body, pelvis_ty=("qpos", 0.9), pelvis_tilt=("qpos", 0.1),
+                    pelvis_list=("qpos", 0.05), pelvis_rotation=("qpos", np.pi / 2),
+                    pelvis_tz=("qvel", -1.0), hip_flexion_r=("qpos", 0.3),
+                    hip_adduction_r=("qpos", 0.1), knee_angle_r=("qpos", -0.5),
+                    ankle_angle_r=("qpos", 0.2), hip_flexion_l=("qvel", 2.0))
+    m = body.model
+    adr_r = m.sensor_adr[m.sensor("grf_r").id]
+    adr_l = m.sensor_adr[m.sensor("grf_l").id]
+    w = l2m.weight
+    buf["sensordata"][0, adr_r:adr_r + 3] = [0.0, 0.0, w]  # straight up: 1 BW
+    buf["sensordata"][0, adr_l:adr_l + 3] = [0.0, 0.2 * w, 0.5 * w]  # pushed to the left
+    q = l2m.compute(buf)
+    p = q["pelvis"][0]
+    assert p[:3] == pytest.approx([0.9, -0.1, 0.05])
+    # facing left (yaw +90 deg) and moving left (OpenSim -z): forward velocity +1 in the
+    # heading frame
+    assert p[3:6] == pytest.approx([1.0, 0.0, 0.0], abs=1e-12)
+    r, left = q["r_leg"][0], q["l_leg"][0]
+    assert r[2] == pytest.approx(1.0) and left[2] == pytest.approx(0.5)
+    # yaw 90 deg (facing world-left): a world-left force is forward in the heading frame;
+    # osim-rl rotate_frame: forward = c*Fx - s*Fright = +0.2 (Fright = -0.2), lateral 0
+    assert left[0] == pytest.approx(0.2) and left[1] == pytest.approx(0.0, abs=1e-12)
+    assert r[3:7] == pytest.approx([-0.1, -0.3, -0.5, -0.2])  # abd, hip ext, knee ext, ankle
+    assert left[7:11] == pytest.approx([0.0, -2.0, 0.0, 0.0])
+    assert l2m.mass == pytest.approx(75.1646, abs=1e-3)
+    assert q["r_leg"].shape == (1, 44)
+
+
+def test_muscle_normalisation_is_one_at_optimal_length():
+    body = build_task(env_cfg("walk", 1)).body
+    l2m = L2MBody(body)
+    buf = _hand_buf(body)
+    buf["actuator_length"][0] = l2m.lt + l2m.l0  # optimal fibre length
+    buf["actuator_force"][0] = -l2m.f0  # peak isometric force (MuJoCo: negative = pulling)
+    q = l2m.compute(buf)
+    muscles = q["r_leg"][0, 11:].reshape(11, 3)
+    assert muscles[:, 0] == pytest.approx(np.ones(11))
+    assert muscles[:, 1] == pytest.approx(np.ones(11))
+
+
+def test_quat_to_rpy():
+    half = np.pi / 8  # 45 deg about z
+    q = np.array([[np.cos(half), 0, 0, np.sin(half)], [np.cos(half), np.sin(half), 0, 0]])
+    assert quat_to_rpy(q)[0] == pytest.approx([0, 0, np.pi / 4])
+    assert quat_to_rpy(q)[1] == pytest.approx([np.pi / 4, 0, 0])
+
+
+# ---- target field -------------------------------------------------------------------------------
+def test_target_field_difficulty_1_points_at_5_0():
+    f = VTgtField(1, difficulty=1, sink_r=(5.0, 5.0), rng=np.random.default_rng(0))
+    pose = np.zeros((1, 3))
+    f.reset(np.array([0]), pose)
+    assert f.p_sink[0] == pytest.approx([5.0, 0.0])
+    v0 = f.at(np.array([[[0.0, 0.0]]]))[0, 0]
+    assert v0[0] > 0.7 and abs(v0[1]) < 1e-9
+    side = f.at(np.array([[[2.0, 1.0]]]))[0, 0]  # left of the path: points right, at the sink
+    assert side[1] < 0 and side[0] > 0
+    assert np.linalg.norm(f.at(np.array([[[5.0, 0.0]]]))[0, 0]) < 1e-9
+    local = f.local(pose)
+    assert local.shape == (1, 2, 11, 11)
+    assert local[0, :, 5, 5] == pytest.approx(v0)
+    turned = f.local(np.array([[0.0, 0.0, np.pi / 2]]))  # facing left: target is to the right
+    assert turned[0, 1, 5, 5] == pytest.approx(-v0[0]) and abs(turned[0, 0, 5, 5]) < 1e-9
+
+
+def test_target_field_difficulty_0_constant_and_new_target():
+    f0 = VTgtField(2, difficulty=0)
+    f0.reset(np.arange(2), np.zeros((2, 3)))
+    assert f0.local(np.zeros((2, 3)))[:, 0] == pytest.approx(np.full((2, 11, 11), 1.4))
+    f = VTgtField(1, difficulty=2, rng=np.random.default_rng(1))
+    f.reset(np.array([0]), np.zeros((1, 3)))
+    first = f.p_sink[0].copy()
+    at_sink = np.array([[first[0], first[1], 0.0]])
+    hits = [f.update(at_sink, 0.01)[0] for _ in range(401)]
+    assert any(hits) and not np.allclose(f.p_sink[0], first)
+    assert 5.0 <= np.linalg.norm(f.p_sink[0] - first) <= 7.0
+
+
+def test_walk_footstep_accumulates_and_pays():
+    task = build_task(env_cfg("walk", 2))
+    base = MujocoBatchEnv(task, seed=0)
+    base.reset()
+    sim = base.sim
+    dt = task.control_dt
+    task.acc_t[:] = 0.37
+    task.acc_e[:] = 0.2
+    task.contact[:] = [[False, True], [True, True]]  # world 0: right foot in the air
+    adr = task.body.model.sensor_adr[task.body.model.sensor("grf_r").id]
+    sim.buf["sensordata"][:, adr + 2] = 0.5 * task.l2m.weight
+    s = task.state(sim, np.zeros((2, 22)))
+    assert s.footstep_new.tolist() == [True, False]
+    assert s.step_duration == pytest.approx([0.37 + dt] * 2)
+    terms = dict(zip(task.reward.names, task.reward.compute(s).T))
+    assert terms["footstep"] == pytest.approx([0.37 + dt, 0.0], rel=1e-5)
+    assert terms["effort_cost"][0] < -0.2 + 1e-6 and terms["effort_cost"][1] == 0
+    task.commit(s)
+    assert task.acc_t.tolist() == pytest.approx([0.0, 0.37 + dt])
+
+
+def test_imu_terms_read_a_reference_from_the_config():
+    ref = np.tile([0.1, -0.05, 0.0], (1000, 1)).tolist()
+    terms = {"alive": 0.1, "imu_roll": 1.0, "imu_pitch": 1.0, "imu_yaw": 1.0,
+             "crossing_legs": 1.0}
+    env = make_loco_env(env_cfg("walk", 2, imu_reference_array=ref,
+                                reward={"terms": terms}), seed=0)
+    td = env.reset()
+    td["action"] = torch.zeros(2, 22)
+    nxt = env.step(td)["next"]
+    names = env.base_env.reward_term_names
+    t = dict(zip(names, nxt["reward_terms"][0].tolist()))
+    # standing upright, the pelvis IMU frame is the world frame: deviation = the reference
+    assert t["imu_roll"] == pytest.approx(-0.1, abs=0.02)
+    assert t["imu_pitch"] == pytest.approx(-0.05, abs=0.02)
+    assert t["crossing_legs"] <= 0.0
+
+
+def test_imu_terms_without_reference_give_a_clear_error(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "loco.data", None)
+    monkeypatch.setitem(sys.modules, "loco.data.reference", None)
+    with pytest.raises(ImportError, match="imu_reference_array"):
+        build_task(env_cfg("walk", 1, reward={"terms": {"imu_roll": 1.0}}))
+
+
+# ---- gymnasium ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("env_id, name", [("loco/Stand-v0", "stand"), ("loco/Walk-v0", "walk"),
+                                          ("loco/WalkPlanar-v0", "walk_planar")])
+def test_gymnasium_ids_share_the_task_code(env_id, name):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == (TASK_DIMS[name],) and obs.dtype == np.float32
+    batched = MujocoBatchEnv(build_task(env_cfg(name, 1)), seed=3)
+    td = batched.reset()
+    np.testing.assert_allclose(obs, td["observation"][0].numpy(), atol=1e-6)
+    a = env.action_space.sample()
+    obs2, r, term, trunc, info = env.step(a)
+    td["action"] = torch.as_tensor(a)[None]
+    nxt = batched.step(td)["next"]
+    np.testing.assert_allclose(obs2, nxt["observation"][0].numpy(), atol=1e-5)
+    assert r == pytest.approx(float(nxt["reward"][0, 0]), abs=1e-5)
+    assert info["reward_terms"].shape == (len(batched.reward_term_names),)
+
+
+def test_gymnasium_episode_length_and_fall():
+    from loco.envs.gym_task import LocoGymEnv
+
+    env = LocoGymEnv("stand", max_episode_steps=7)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(22, np.float32))[2:4] for _ in range(7)]
+    assert flags[-1] == (False, True) and all(f == (False, False) for f in flags[:-1])
+    env = LocoGymEnv("walk", fall_height=2.0)  # the pelvis is always "fallen"
+    env.reset(seed=0)
+    assert env.step(np.zeros(22, np.float32))[2:4] == (True, False)
+
+
+# ---- training end to end -----------------------------------------------------------------------
+def test_sac_trains_on_stand_end_to_end(tmp_run):
+    cfg = make_cfg("+algo=sac", "env=stand", "env.num_worlds=2", *FAST, "total_frames=400",
+                   "frames_per_batch=200", "collector.init_random_frames=200",
+                   "buffer.batch_size=64", "eval_every=400", "eval_episodes=1",
+                   "env.max_episode_steps=50")
+    train_in_process(cfg, tmp_run)
+    metrics = pd.read_csv(tmp_run / "metrics.csv")
+    assert metrics.frames.tolist() == [200, 400]
+    assert metrics.updates.iloc[-1] > 0
+    assert len(pd.read_csv(tmp_run / "eval.csv")) == 1
+
+
+# ---- AmputeeWalk ------------------------------------------------------------------------------
+def _inline_gait(value: float = 0.2) -> dict:
+    names = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l",
+             "knee_angle_l", "ankle_angle_l"]
+    return {"names": names, "positions": np.full((100, 6), value).tolist(),
+            "velocities": np.zeros((100, 6)).tolist()}
+
+
+@pytest.mark.parametrize("terrain", ["flat", "uneven"])
+def test_amputee_walk_specs_controls_and_observation(terrain):
+    cfg = env_cfg("amputee_walk", 2, terrain=terrain, gait_reference_array=_inline_gait())
+    env = make_loco_env(cfg, seed=0)
+    check_env_specs(env)
+    spec = env.action_spec.space
+    assert spec.low[0].tolist() == [0.0] * 15 + [-1.0] * 2
+    assert spec.high[0].tolist() == [1.0] * 17
+    td = env.reset()
+    td["action"] = torch.cat([torch.zeros(2, 15), torch.tensor([[0.5, -0.5]] * 2)], 1)
+    nxt = env.step(td)["next"]
+    assert nxt["observation"].shape == (2, 88)
+    groups = env.base_env.task.group_sizes
+    assert groups == {"pelvis": 9, "grf": 6, "joint_pos": 8, "joint_vel": 8, "muscle": 45,
+                      "actuators": 12}
+    act = nxt["obs", "actuators"][0].reshape(2, 6)  # knee, ankle x (force, speed, ctrl, ...)
+    assert act[:, 2].tolist() == [0.5, -0.5]
+    assert act[:, 4] == pytest.approx(act[:, 0] * act[:, 1], rel=1e-5)
+
+
+def test_amputee_imitation_reward_against_reference():
+    # a constant reference at 0.2 rad: the term is sum_j exp(-10 (q_j - 0.2)^2) over 6 joints
+    cfg = env_cfg("amputee_walk", 1, gait_reference_array=_inline_gait(0.2))
+    base = MujocoBatchEnv(build_task(cfg), seed=0)
+    td = base.reset()
+    td["action"] = torch.zeros(1, 17)
+    nxt = base.step(td)["next"]
+    t = dict(zip(base.reward_term_names, nxt["reward_terms"][0].tolist()))
+    m = base.sim.model
+    q = np.array([base.sim.buf["qpos"][0, m.joint(j).qposadr[0]]
+                  for j in _inline_gait()["names"]])
+    assert t["imitation_pos"] == pytest.approx(np.exp(-10 * (q - 0.2) ** 2).sum(), rel=1e-5)
+    assert 0 < t["imitation_pos"] < 6
+    assert t["alive"] == 1.0 and abs(t["distance"]) < 0.01
+    w = base.task.reward.as_dict()
+    assert w == {"imitation_pos": 0.6, "imitation_vel": 0.6, "distance": 0.4, "alive": 0.4}
+
+
+def test_amputee_gym_id():
+    env = gym.make("loco/AmputeeWalk-v0", gait_reference_array=_inline_gait())
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (88,) and env.action_space.shape == (17,)
+
+
+def test_references_from_loco_data_when_available():
+    pytest.importorskip("loco.data.reference")
+    walk = build_task(env_cfg("walk_imu", 1))
+    assert walk.imu_ref.shape[1] == 3 and len(walk.imu_ref) > 100
+    amp = build_task(env_cfg("amputee_walk", 1))
+    assert amp.period == pytest.approx(len(amp.gait.positions) * 0.01)
+
+
+# ---- BatchSim -------------------------------------------------------------------------------
+def test_batch_sim_flags_nan_state_and_warning_counters_and_clips_controls():
+    from loco.envs.sim import BatchSim
+
+    body = build_task(env_cfg("stand", 1)).body
+    sim = BatchSim(body.model, 3)
+    sim.reset_worlds(np.arange(3), np.tile(body.model.key_qpos[0], (3, 1)))
+    sim.step(np.full((3, 22), 5.0))
+    assert np.all(sim.datas[0].ctrl == 1.0) and not sim.unstable.any()
+    sim.datas[2].qvel[:] = np.inf  # MuJoCo warns (bad qvel) and resets that world itself
+    sim.step(np.zeros((3, 22)))
+    assert sim.unstable.tolist() == [False, False, True] and sim.unstable_count == 1
+    sim._state[1, 0] = np.nan  # a NaN that reached the gathered state
+    sim._check()
+    assert sim.unstable.tolist() == [False, True, False] and sim.unstable_count == 2
+    assert np.isfinite(sim._state).all() and np.isfinite(sim.buf["qpos"]).all()
+    with pytest.raises(ValueError, match="multiple"):
+        BatchSim(body.model, 1, control_dt=0.0125)
