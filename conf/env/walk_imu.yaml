@@ -6,6 +6,7 @@ task: walk
 body: gait14dof22musc       # assets/models/bodies/<body>.yaml (or a path to your own)
 terrain: flat               # flat | uneven (a key of the body YAML's `mjcf:` map)
 mjcf: null                  # override the scene file (bring your own body)
+obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
 num_worlds: 1               # worlds stepped per env (batch_size [N]); N frames per env step
 control_dt: 0.01            # s per action (physics substeps = control_dt / model timestep)
 max_episode_steps: 1000     # osim-rl: 1000 (difficulty 0-2), 2500 (difficulty 3)

@@ -80,13 +80,19 @@ def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSAC
 
 
 def train(cfg: DictConfig, run: Run) -> None:
-    a = cfg.algo
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     loss = make_loss(cfg, modules, env).to(run.device)
     env.close()
-    if a.get("pretrained"):
-        load_pretrained(a.pretrained, modules, loss)
+    if cfg.algo.get("pretrained"):
+        load_pretrained(cfg.algo.pretrained, modules, loss)
+    fit(cfg, run, modules, loss)
+
+
+def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSACLoss,
+        extra_modules: dict[str, nn.Module] | None = None) -> None:
+    """The SAC loop: collect, segment/extend, sample, loss, step, targets, priorities, log."""
+    a = cfg.algo
     target = SoftUpdate(loss, tau=float(a.tau))
     optims = {
         "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
@@ -96,7 +102,8 @@ def train(cfg: DictConfig, run: Run) -> None:
     }
     buffer = make_buffer(cfg.buffer, run.device)
     segmented = hasattr(buffer, "segmenter")
-    run.track({**modules, "loss": loss}, optims, eval_policy(modules), buffer)
+    run.track({**modules, **(extra_modules or {}), "loss": loss}, optims,
+              eval_policy(modules), buffer)
 
     updates_per_batch = max(1, round(cfg.frames_per_batch * a.utd_ratio))
     random_frames = int(cfg.collector.init_random_frames)

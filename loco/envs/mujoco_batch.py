@@ -37,6 +37,7 @@ class MujocoBatchEnv(EnvBase):
         n = task.n
         super().__init__(batch_size=torch.Size([n]), device="cpu")
         self.task = task
+        drop_groups(task, task.cfg.get("obs_exclude") or [])
         self.sim = BatchSim(task.model, n, task.control_dt, task.fields)
         self.n_worlds = n
         self.reward_term_names = list(task.reward.names)
@@ -138,6 +139,17 @@ class MujocoBatchEnv(EnvBase):
         out.update(reward=reward, reward_terms=terms, terminated=term_t, truncated=trunc_t,
                    done=term_t | trunc_t)
         return TensorDict(out, batch_size=self.batch_size)
+
+
+def drop_groups(task: Task, names: list[str]) -> None:
+    """Leave observation groups out of the observation (`env.obs_exclude`), e.g. the target
+    field for a teacher that should not see it (paper 000 section 2.3)."""
+    unknown = [g for g in names if g not in task.groups]
+    if unknown:
+        raise KeyError(f"env.obs_exclude names unknown groups {unknown}; "
+                       f"this task has {list(task.groups)}")
+    for g in names:
+        task.groups.pop(g)
 
 
 def build_task(cfg: Mapping[str, Any], n: int | None = None) -> Task:

@@ -1,0 +1,20 @@
+# @package _global_
+# Paper 000 section 2.3 / Eq. 17: distil a body-state-only sac_vec teacher into a student
+# that also sees the target field, then RL fine-tuning on Walk difficulty 1.
+#   python -m loco.train +algo=sac_vec_distill algo.teacher=<teacher run dir>
+defaults:
+  - sac_vec
+  - override /env: walk
+  - _self_
+env:
+  difficulty: 1
+algo:
+  name: sac_vec_distill
+  recipe: loco.algos.sac_vec_distill
+  teacher: ???              # run dir of a sac_vec run with env.obs_exclude=[v_tgt], checkpoint.buffer=true
+  distill_updates: 2000
+  distill_batch: 128        # paper 000: batch 128, lr 1e-4, hidden 1024
+  distill_lr: 1.0e-4
+  noise_std: 0.1            # v ~ N(0, noise_std) in place of the field during distillation
+  actor: {hidden: 1024, depth: 4, activation: elu, layer_norm: true, residual: true}
+  critic: {hidden: 1024, depth: 4, activation: relu, layer_norm: true, residual: true}
