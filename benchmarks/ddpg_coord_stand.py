@@ -26,6 +26,8 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "ddpg_coord_stand")
+    parser.add_argument("--summary-only", action="store_true",
+                        help="only rewrite the results from the run folder (e.g. after a stop)")
     parser.add_argument("overrides", nargs="*")
     args = parser.parse_args()
     run_dir = args.workdir / f"seed{args.seed}"
@@ -33,7 +35,8 @@ def main() -> None:
            "progress=false", f"hydra.run.dir={run_dir}", *args.overrides]
     if (run_dir / "checkpoints" / "last.pt").is_file():
         cmd.append(f"resume={run_dir}")
-    subprocess.run(cmd, cwd=ROOT, check=True, env={**os.environ, "RL_WARNINGS": "0"})
+    if not args.summary_only:
+        subprocess.run(cmd, cwd=ROOT, check=True, env={**os.environ, "RL_WARNINGS": "0"})
     ms = pd.read_csv(run_dir / "milestones.csv")
     OUT.mkdir(parents=True, exist_ok=True)
     ms.to_csv(OUT / "ddpg_coord_stand_milestones.csv", index=False)

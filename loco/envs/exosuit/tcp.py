@@ -1,0 +1,308 @@
+"""Line-delimited JSON device protocol (PROTOCOL.md): the client the env uses with
+``env.device=tcp`` and a loopback device server that runs the surrogate.
+
+Client (:class:`TcpDevice`): one request, one reply, each a JSON object on one line.
+Every reply has a deadline (`timeout_s`); a timeout, a closed or refused connection, a
+malformed or out-of-sequence reply all count as a lost link. On a lost link the client
+reconnects (`reconnect_attempts`, `reconnect_backoff_s` between tries) and the first
+command on the new link is the safe no-inflation command; the gait sample it returns to
+the env is marked ``link_ok=False`` (the requested command was not applied), so the env
+repeats its last good sample and the learner skips it. The client never raises from
+`sample`/`reset`. Every command it sends passed the safety layer (the env) and is checked
+again here (`within_bounds`); the server checks a third time.
+
+Server (:class:`DeviceServer`): a thread serving the surrogate for one participant, one
+client at a time; the participant keeps walking across reconnections. `stop()` kills it
+(listening socket and connection closed), which is how tests simulate a dead device.
+Run one by hand: ``python -m loco.envs.exosuit.tcp --participant 2 --port 7878``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from loco.envs.exosuit.safety import SAFE_COMMAND, Command, within_bounds
+from loco.envs.exosuit.surrogate import PARTICIPANTS, ExosuitSurrogate, GaitSample
+
+PROTOCOL_VERSION = 1
+
+
+class LinkError(ConnectionError):
+    """The device did not answer as the protocol says (timeout, EOF, bad reply)."""
+
+
+def _sample_from_json(msg: dict[str, Any]) -> GaitSample:
+    truth = msg.get("truth")
+    raw = np.asarray(msg["raw"], dtype=float)
+    if raw.shape != (5,) or not np.isfinite(raw).all():
+        raise LinkError(f"bad raw state {msg.get('raw')!r}")
+    return GaitSample(
+        raw=raw, stride_time=float(msg["stride_time"]),
+        truth=np.asarray(truth if truth is not None else [np.nan] * 5, dtype=float),
+        emg=float(msg["emg"]), peak_pressure_kpa=float(msg.get("peak_pressure_kpa", 0.0)),
+        strides=int(msg.get("strides", 1)),
+    )
+
+
+def _sample_to_json(s: GaitSample, seq: int, applied_safe: bool) -> dict[str, Any]:
+    return {"type": "sample", "seq": seq, "raw": [float(x) for x in s.raw],
+            "stride_time": s.stride_time, "truth": [float(x) for x in s.truth],
+            "emg": s.emg, "peak_pressure_kpa": s.peak_pressure_kpa, "strides": s.strides,
+            "applied_safe": applied_safe}
+
+
+@dataclass
+class TcpDevice:
+    """Protocol client (module docs). Counters: `link_losses`, `fallbacks`, `reconnects`."""
+
+    host: str = "127.0.0.1"
+    port: int = 7878
+    participant: int = 1
+    timeout_s: float = 2.0
+    reconnect_attempts: int = 3
+    reconnect_backoff_s: float = 0.2
+    link_losses: int = 0
+    fallbacks: int = 0
+    reconnects: int = 0
+    sent: list[Command] = field(default_factory=list)
+    _sock: socket.socket | None = None
+    _file: Any = None
+    _seq: int = 0
+    _seed: int | None = None
+    _last: GaitSample | None = None
+    _need_safe: bool = False
+
+    # ---- link ----------------------------------------------------------------------------
+    def _connect(self) -> None:
+        self.close()
+        sock = socket.create_connection((self.host, self.port), timeout=self.timeout_s)
+        sock.settimeout(self.timeout_s)
+        self._sock, self._file = sock, sock.makefile("rwb")
+        reply = self._exchange({"type": "hello", "protocol": PROTOCOL_VERSION,
+                                "participant": self.participant})
+        if reply.get("type") != "hello" or not reply.get("ok", False):
+            raise LinkError(f"device refused hello: {reply}")
+
+    def close(self) -> None:
+        for obj in (self._file, self._sock):
+            try:
+                if obj is not None:
+                    obj.close()
+            except OSError:
+                pass
+        self._sock = self._file = None
+
+    def _exchange(self, msg: dict[str, Any]) -> dict[str, Any]:
+        if self._file is None:
+            raise LinkError("not connected")
+        try:
+            self._file.write((json.dumps(msg) + "\n").encode())
+            self._file.flush()
+            line = self._file.readline()
+        except (OSError, ValueError) as err:  # timeout is an OSError
+            raise LinkError(f"link error: {err}") from err
+        if not line:
+            raise LinkError("device closed the connection")
+        try:
+            reply = json.loads(line)
+        except json.JSONDecodeError as err:
+            raise LinkError(f"malformed reply {line[:80]!r}") from err
+        if not isinstance(reply, dict):
+            raise LinkError(f"reply is not an object: {reply!r}")
+        return reply
+
+    def _ensure(self) -> bool:
+        """Connected (reconnecting if needed)? Counts reconnects."""
+        if self._file is not None:
+            return True
+        for attempt in range(max(1, self.reconnect_attempts)):
+            try:
+                self._connect()
+                self.reconnects += int(self._seq > 0)
+                return True
+            except (OSError, LinkError):
+                self.close()
+                time.sleep(self.reconnect_backoff_s * (attempt + 1))
+        return False
+
+    def _command(self, cmd: Command, strides: int) -> GaitSample:
+        if not within_bounds(cmd):  # never reached through the env; defence in depth
+            cmd = SAFE_COMMAND
+        self._seq += 1
+        self.sent.append(cmd)
+        reply = self._exchange({"type": "command", "seq": self._seq, **cmd.to_json(),
+                                "strides": int(strides)})
+        if reply.get("type") != "sample" or int(reply.get("seq", -1)) != self._seq:
+            raise LinkError(f"unexpected reply {reply}")
+        return _sample_from_json(reply)
+
+    def _lost(self, strides: int) -> GaitSample:
+        """Link lost: reconnect and send the safe command; the sample is marked not ok."""
+        self.link_losses += 1
+        self.fallbacks += 1
+        self._need_safe = True
+        self.close()
+        sample = self._safe_first(strides) if self._ensure() else None
+        return self._not_ok(sample)
+
+    def _safe_first(self, strides: int) -> GaitSample | None:
+        """The first command on a new link after a loss: no inflation."""
+        try:
+            s = self._command(SAFE_COMMAND, strides)
+        except LinkError:
+            self.close()
+            return None
+        self._need_safe = False
+        return s
+
+    def _not_ok(self, sample: GaitSample | None) -> GaitSample:
+        base = sample or self._last or GaitSample(np.full(5, np.nan), 1.0, np.full(5, np.nan),
+                                                  0.0, 0.0)
+        return GaitSample(base.raw, base.stride_time, base.truth, base.emg,
+                          base.peak_pressure_kpa, base.strides, link_ok=False)
+
+    # ---- Device interface ----------------------------------------------------------------
+    def seed(self, seed: int | None) -> None:
+        self._seed = None if seed is None else int(seed)
+
+    def reset(self) -> None:
+        if not self._ensure():
+            self.link_losses += 1
+            return
+        try:
+            self._exchange({"type": "reset", "seed": self._seed})
+        except LinkError:
+            self.link_losses += 1
+            self.close()
+
+    def sample(self, cmd: Command, strides: int = 5) -> GaitSample:
+        if not self._ensure():
+            return self._lost(strides)
+        if self._need_safe:  # reconnected since the loss: no inflation first
+            s = self._safe_first(strides)
+            return self._not_ok(s) if s is not None else self._lost(strides)
+        try:
+            s = self._command(cmd, strides)
+        except LinkError:
+            return self._lost(strides)
+        self._last = s
+        return s
+
+
+class DeviceServer:
+    """Loopback device running the surrogate (module docs). `received` logs every
+    command the device applied; `reply_delay_s` delays replies (timeout tests)."""
+
+    def __init__(self, participant: int = 1, host: str = "127.0.0.1", port: int = 0,
+                 seed: int | None = 0, reply_delay_s: float = 0.0) -> None:
+        self.surrogate = ExosuitSurrogate(PARTICIPANTS[int(participant)],
+                                          np.random.default_rng(seed))
+        self.participant = int(participant)
+        self.reply_delay_s = float(reply_delay_s)
+        self.received: list[Command] = []
+        self.rejected = 0
+        self._srv = socket.create_server((host, port))
+        self._srv.settimeout(0.1)
+        self.host, self.port = self._srv.getsockname()[:2]
+        self._stop = threading.Event()
+        self._conns: list[socket.socket] = []
+        self._thread = threading.Thread(target=self._serve, daemon=True)
+
+    def start(self) -> DeviceServer:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Kill the device: stop accepting, drop the connection."""
+        self._stop.set()
+        for c in list(self._conns):
+            try:
+                c.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            c.close()
+        self._srv.close()
+        self._thread.join(timeout=2.0)
+
+    def _serve(self) -> None:
+        while not self._stop.is_set():
+            try:
+                conn, _ = self._srv.accept()
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            self._conns.append(conn)
+            try:
+                self._handle(conn)
+            finally:
+                conn.close()
+                self._conns.remove(conn)
+
+    def _handle(self, conn: socket.socket) -> None:
+        conn.settimeout(None)
+        f = conn.makefile("rwb")
+        for line in f:
+            if self._stop.is_set():
+                return
+            try:
+                reply = self._reply(json.loads(line))
+            except (ValueError, KeyError, TypeError) as err:
+                reply = {"type": "error", "reason": str(err)}
+            if self.reply_delay_s:
+                time.sleep(self.reply_delay_s)
+            try:
+                f.write((json.dumps(reply) + "\n").encode())
+                f.flush()
+            except OSError:
+                return
+
+    def _reply(self, msg: dict[str, Any]) -> dict[str, Any]:
+        kind = msg.get("type")
+        if kind == "hello":
+            ok = int(msg.get("protocol", -1)) == PROTOCOL_VERSION
+            return {"type": "hello", "ok": ok, "protocol": PROTOCOL_VERSION,
+                    "participant": self.participant}
+        if kind == "reset":
+            if msg.get("seed") is not None:
+                self.surrogate.rng = np.random.default_rng(int(msg["seed"]))
+            self.surrogate.reset()
+            return {"type": "ready"}
+        if kind == "command":
+            cmd = Command(*(float(msg[k]) for k in ("t1", "d1", "t2", "d2", "pressure_kpa")))
+            safe = not within_bounds(cmd)
+            if safe:  # the device's own check: an invalid command is never applied
+                self.rejected += 1
+                cmd = SAFE_COMMAND
+            self.received.append(cmd)
+            s = self.surrogate.sample(cmd, int(msg.get("strides", 5)))
+            return _sample_to_json(s, int(msg["seq"]), safe)
+        return {"type": "error", "reason": f"unknown message type {kind!r}"}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description="loopback exosuit device (the surrogate)")
+    ap.add_argument("--participant", type=int, default=1)
+    ap.add_argument("--host", default="127.0.0.1")
+    ap.add_argument("--port", type=int, default=7878)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    srv = DeviceServer(args.participant, args.host, args.port, args.seed).start()
+    print(f"surrogate device (participant {args.participant}) on {srv.host}:{srv.port}")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        srv.stop()
+
+
+if __name__ == "__main__":
+    main()
