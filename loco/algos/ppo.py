@@ -5,6 +5,8 @@ Schulman et al. 2017; the reference that `ppo_imitation` (paper 002) extends.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import torch
 from omegaconf import DictConfig
 from torch import nn
@@ -50,13 +52,27 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module]) -> ClipPPOLoss:
 
 
 def train(cfg: DictConfig, run: Run) -> None:
-    a = cfg.algo
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     env.close()
     loss = make_loss(cfg, modules).to(run.device)
-    optim = torch.optim.Adam(loss.parameters(), lr=float(a.lr))
+    optim = torch.optim.Adam(loss.parameters(), lr=float(cfg.algo.lr))
     run.track({**modules, "loss": loss}, {"optim": optim}, modules["actor"])
+    ppo_iterations(cfg, run, modules["actor"], loss, [optim])
+
+
+def ppo_iterations(
+    cfg: DictConfig,
+    run: Run,
+    actor: nn.Module,
+    loss: ClipPPOLoss,
+    optims: Iterable[torch.optim.Optimizer],
+) -> None:
+    """Collect `frames_per_batch`, then `algo.epochs` epochs of shuffled minibatches of
+    `algo.minibatch_size` (GAE recomputed each epoch), one metrics row per batch. Shared by
+    every PPO-based recipe."""
+    a = cfg.algo
+    optims = list(optims)
     # One pass over this buffer = one epoch of shuffled minibatches of the current batch.
     minibatches = TensorDictReplayBuffer(
         storage=LazyTensorStorage(int(cfg.frames_per_batch), device=run.device),
@@ -64,8 +80,7 @@ def train(cfg: DictConfig, run: Run) -> None:
         batch_size=int(a.minibatch_size),
     )
     params = list(loss.parameters())
-
-    collector = run.collector(modules["actor"])
+    collector = run.collector(actor)
     for batch in collector:
         run.check(batch)
         logs = []
@@ -74,8 +89,8 @@ def train(cfg: DictConfig, run: Run) -> None:
                 loss.value_estimator(batch)
             minibatches.extend(batch.reshape(-1))
             for minibatch in minibatches:
-                loss_td = loss(minibatch)
-                logs.append(optimiser_step(loss_td, [optim], run, a.max_grad_norm, params))
+                logs.append(optimiser_step(loss(minibatch), optims, run, a.max_grad_norm,
+                                           params))
         collector.update_policy_weights_()
         run.record(batch, mean_scalars(logs), updates=len(logs))
     collector.shutdown()

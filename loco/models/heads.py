@@ -53,7 +53,7 @@ def tanh_normal_actor(
         net = nn.Sequential(
             mlp(obs_dim, act_dim, hidden, activation, **net),
             AddStateIndependentNormalScale(
-                act_dim, scale_lb=1e-4, init_value=float(torch.tensor(init_log_std).exp())
+                act_dim, scale_lb=1e-4, init_value=float(init_log_std)
             ),
         )
     else:
