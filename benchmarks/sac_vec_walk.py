@@ -33,8 +33,11 @@ def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subpro
            "env.difficulty=1", f"seed={seed}", "total_frames=100000000", "eval_every=0",
            "checkpoint_every=20000", "progress=false", f"hydra.run.dir={run_dir}", *extra]
     log = open(workdir / f"{condition}_seed{seed}.log", "w")
+    # A shell's background jobs ignore SIGINT; restore it so the stop at the budget makes
+    # the run checkpoint and exit cleanly.
     return subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env={**os.environ, "RL_WARNINGS": "0"})
+                            env={**os.environ, "RL_WARNINGS": "0"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True) -> None:
