@@ -51,9 +51,10 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module]) -> ClipPPOLoss:
     return loss
 
 
-def train(cfg: DictConfig, run: Run) -> None:
+def train(cfg: DictConfig, run: Run, build_fn=None) -> None:
+    """PPO on the modules of `build_fn` (default: this recipe's `build`)."""
     env = run.make_env()
-    modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
+    modules = {k: m.to(run.device) for k, m in (build_fn or build)(cfg, env).items()}
     env.close()
     loss = make_loss(cfg, modules).to(run.device)
     optim = torch.optim.Adam(loss.parameters(), lr=float(cfg.algo.lr))

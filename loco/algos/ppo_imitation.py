@@ -15,12 +15,11 @@ gait phase, so a phase-indexed target is not a function of what the policy sees.
 
 from __future__ import annotations
 
-import torch
 from omegaconf import DictConfig
 from torch import nn
 
+from loco.algos import ppo
 from loco.algos.common import action_spec, obs_dim
-from loco.algos.ppo import make_loss, ppo_iterations
 from loco.loop.run import Run
 from loco.models.heads import v_critic
 from loco.models.ppo_actors import ppo_actor
@@ -47,10 +46,5 @@ def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
 
 
 def train(cfg: DictConfig, run: Run) -> None:
-    env = run.make_env()
-    modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
-    env.close()
-    loss = make_loss(cfg, modules).to(run.device)
-    optim = torch.optim.Adam(loss.parameters(), lr=float(cfg.algo.lr))
-    run.track({**modules, "loss": loss}, {"optim": optim}, modules["actor"])
-    ppo_iterations(cfg, run, modules["actor"], loss, [optim])
+    """The PPO loop of `loco.algos.ppo` over this recipe's actor and value network."""
+    ppo.train(cfg, run, build_fn=build)
