@@ -53,12 +53,18 @@ def main() -> None:
     parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "bench_pendulum")
     args = parser.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
-    curves = []
     for algo in args.algos:
         for seed in args.seeds:
-            curves.append(run_one(algo, seed, args.workdir))
-            pd.concat(curves).to_csv(OUT / "pendulum_learning.csv", index=False)
+            run_one(algo, seed, args.workdir)
+    # the record covers every finished run in the workdir, not only this invocation's
+    curves = []
+    for algo in BUDGET:
+        for run_dir in sorted(args.workdir.glob(f"{algo}_seed*")):
+            ev = run_dir / "eval.csv"
+            if ev.is_file() and pd.read_csv(ev).frames.max() == BUDGET[algo]:
+                curves.append(run_one(algo, int(run_dir.name.split("seed")[1]), args.workdir))
     df = pd.concat(curves)
+    df.to_csv(OUT / "pendulum_learning.csv", index=False)
     final = df.sort_values("frames").groupby(["algo", "seed"]).tail(1)
     lines = [
         "# Pendulum-v1 learning benchmark",
