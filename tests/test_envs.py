@@ -360,5 +360,8 @@ def test_batch_sim_flags_nan_state_and_warning_counters_and_clips_controls():
     sim._check()
     assert sim.unstable.tolist() == [False, True, False] and sim.unstable_count == 2
     assert np.isfinite(sim._state).all() and np.isfinite(sim.buf["qpos"]).all()
+    sim.buf["qvel"][0, 3] = 1e4  # finite but exploded, no MuJoCo warning
+    sim._check()
+    assert sim.unstable.tolist() == [True, False, False] and sim.unstable_count == 3
     with pytest.raises(ValueError, match="multiple"):
         BatchSim(body.model, 1, control_dt=0.0125)

@@ -5,6 +5,7 @@ task: walk
 body: gait14dof22musc       # assets/models/bodies/<body>.yaml (or a path to your own)
 terrain: flat               # flat | uneven (a key of the body YAML's `mjcf:` map)
 mjcf: null                  # override the scene file (bring your own body)
+max_qvel: 200.0            # |qvel| above this ends a world's episode as unstable (finite blow-ups)
 obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
 num_worlds: 1               # worlds stepped per env (batch_size [N]); N frames per env step
 control_dt: 0.01            # s per action (physics substeps = control_dt / model timestep)

@@ -43,7 +43,8 @@ class LocoGymEnv(gym.Env):
 
         self.cfg = load_env_config(env, **overrides)
         self.task = build_task(self.cfg, n=1)
-        self.sim = BatchSim(self.task.model, 1, self.task.control_dt, self.task.fields)
+        self.sim = BatchSim(self.task.model, 1, self.task.control_dt, self.task.fields,
+                            max_qvel=float(self.task.cfg.get("max_qvel", 200.0)))
         self.reward_term_names = list(self.task.reward.names)
         self.reward_weights = self.task.reward.weights.copy()
         dim = self.task.obs_dim

@@ -38,7 +38,8 @@ class MujocoBatchEnv(EnvBase):
         super().__init__(batch_size=torch.Size([n]), device="cpu")
         self.task = task
         drop_groups(task, task.cfg.get("obs_exclude") or [])
-        self.sim = BatchSim(task.model, n, task.control_dt, task.fields)
+        self.sim = BatchSim(task.model, n, task.control_dt, task.fields,
+                            max_qvel=float(task.cfg.get("max_qvel", 200.0)))
         self.n_worlds = n
         self.reward_term_names = list(task.reward.names)
         self.reward_weights = torch.as_tensor(task.reward.weights, dtype=torch.float32)

@@ -37,10 +37,14 @@ class BatchSim:
         control_dt: float = 0.01,
         fields: Sequence[str] = ("qpos", "qvel", "act", "actuator_force", "actuator_length",
                                  "actuator_velocity", "sensordata"),
+        max_qvel: float = 200.0,
     ) -> None:
         if n < 1:
             raise ValueError(f"number of worlds must be >= 1, got {n}")
         self.model, self.n = model, int(n)
+        # |qvel| above this (rad/s, m/s) is a blow-up even when MuJoCo raised no warning:
+        # such a world once produced a -7e5 episode return on Stand.
+        self.max_qvel = float(max_qvel)
         ratio = control_dt / model.opt.timestep
         self.substeps = int(round(ratio))
         if self.substeps < 1 or abs(ratio - self.substeps) > 1e-6:
@@ -100,6 +104,7 @@ class BatchSim:
     def _check(self) -> None:
         bad = self._warn.sum(1) > self._warn_before.sum(1)
         bad |= ~np.isfinite(self._state).all(1)
+        bad |= np.abs(self.buf["qvel"]).max(1) > self.max_qvel
         self.unstable = bad
         if bad.any():
             self.unstable_count += int(bad.sum())
