@@ -14,7 +14,7 @@ Prints, in one run on one machine, for one task (default ``walk``):
 
 Bars (issue 4): (4) >= 85 % of the physics limit, (5) >= 1.5x the limit, (2) >= 75 %.
 
-    python benchmarks/env_throughput.py [--task walk|stand|walk_planar] [--seconds 4]
+    python benchmarks/env_throughput.py [--task walk|stand|walk_planar|amputee_walk] [--seconds 4]
 """
 
 from __future__ import annotations
@@ -77,7 +77,8 @@ def gym_single(task_name: str, seconds: float) -> float:
 
     import loco.envs  # noqa: F401
 
-    ids = {"walk": "loco/Walk-v0", "stand": "loco/Stand-v0", "walk_planar": "loco/WalkPlanar-v0"}
+    ids = {"walk": "loco/Walk-v0", "stand": "loco/Stand-v0", "walk_planar": "loco/WalkPlanar-v0",
+           "amputee_walk": "loco/AmputeeWalk-v0"}
     env = gym.make(ids[task_name], disable_env_checker=True).unwrapped
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -142,7 +143,8 @@ def collector(task_name: str, n: int, seconds: float, workers: int = 1) -> float
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--task", default="walk", choices=["walk", "stand", "walk_planar"])
+    ap.add_argument("--task", default="walk",
+                    choices=["walk", "stand", "walk_planar", "amputee_walk"])
     ap.add_argument("--seconds", type=float, default=4.0)
     args = ap.parse_args()
     torch.set_num_threads(1)

@@ -98,7 +98,8 @@ def gait_activations(run_dir: Path, bins: int = PHASE_BINS) -> pd.DataFrame | No
     return out
 
 
-def summarise(workdir: Path, runs: list[tuple[str, str, int]], final: bool = False) -> None:
+def summarise(workdir: Path, runs: list[tuple[str, str, int]], final: bool = False,
+              name: str = NAME, title: str = "the transfemoral amputee") -> None:
     frames = []
     for terrain, dist, seed in runs:
         path = workdir / f"{terrain}_{dist}_seed{seed}" / "metrics.csv"
@@ -112,9 +113,9 @@ def summarise(workdir: Path, runs: list[tuple[str, str, int]], final: bool = Fal
         print("no metrics written")
         return
     df = pd.concat(frames)
-    df.to_csv(OUT / f"{NAME}.csv", index=False)
+    df.to_csv(OUT / f"{name}.csv", index=False)
     lines = [
-        "# ppo_imitation (paper 002) on the transfemoral amputee", "",
+        f"# ppo_imitation (paper 002) on {title}", "",
         f"Machine: {platform.machine()}, {os.cpu_count()} logical cores shared by the runs of "
         "a phase (and by other jobs); command: `python benchmarks/ppo_imitation_amputee.py` "
         "(its docstring). Table 3.2 defaults (clip 0.2, minibatch 512, 4 epochs, entropy "
@@ -169,8 +170,8 @@ def summarise(workdir: Path, runs: list[tuple[str, str, int]], final: bool = Fal
                 continue
             if act is None:
                 continue
-            cols = ["steps", "pros_knee_motor_l", "pros_ankle_motor_l", "vasti_r",
-                    "gastroc_r", "soleus_r", "tib_ant_r", "glut_max_l", "iliopsoas_l"]
+            cols = ["steps", "pros_knee_motor_l", "pros_ankle_motor_l", "vasti_r", "vasti_l",
+                    "gastroc_r", "soleus_r", "soleus_l", "tib_ant_r", "glut_max_l", "iliopsoas_l"]
             cols = [c for c in cols if c in act.columns]
             lines += [f"{terrain} / {dist}: episode of {act.attrs['episode_steps']} steps", "",
                       "| phase bin | " + " | ".join(cols) + " |",
@@ -179,7 +180,7 @@ def summarise(workdir: Path, runs: list[tuple[str, str, int]], final: bool = Fal
                 lines.append(f"| {b} | " + " | ".join(
                     f"{int(r[c])}" if c == "steps" else f"{r[c]:.2f}" for c in cols) + " |")
             lines.append("")
-    (OUT / f"{NAME}.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     if final:
         print("\n".join(lines))
 
@@ -191,7 +192,7 @@ def run_phase(terrain: str, args: argparse.Namespace, runs: list) -> None:
     deadline = time.time() + 60 * args.minutes
     while time.time() < deadline and any(p.poll() is None for p in procs):
         time.sleep(15)
-        summarise(args.workdir, discover(args.workdir))
+        summarise(args.workdir, discover(args.workdir), name=args.name, title=args.title)
     for p in procs:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
@@ -208,15 +209,22 @@ def main() -> None:
     parser.add_argument("--terrains", nargs="+", default=["flat", "uneven"])
     parser.add_argument("--dists", nargs="+", default=list(DISTS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
-    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / NAME)
+    parser.add_argument("--name", default=NAME,
+                        help="results file stem in benchmarks/results/ (and default workdir)")
+    parser.add_argument("--title", default="the transfemoral amputee")
+    parser.add_argument("--workdir", type=Path, default=None)
+    parser.add_argument("--summary-only", action="store_true",
+                        help="only rewrite the results from the run folders")
     parser.add_argument("extra", nargs="*", help="extra Hydra overrides for every run")
     args = parser.parse_args()
+    args.workdir = args.workdir or ROOT / "runs" / args.name
     args.workdir.mkdir(parents=True, exist_ok=True)
     OUT.mkdir(parents=True, exist_ok=True)
     runs: list[tuple[str, str, int]] = []
-    for terrain in args.terrains:
+    for terrain in [] if args.summary_only else args.terrains:
         run_phase(terrain, args, runs)
-    summarise(args.workdir, discover(args.workdir), final=True)
+    summarise(args.workdir, discover(args.workdir), final=True, name=args.name,
+              title=args.title)
 
 
 if __name__ == "__main__":

@@ -23,16 +23,57 @@ from loco.models.mlp import mlp
 
 
 class MiniObservers(nn.Module):
-    """One MLP per observation group; returns the concatenated latents."""
+    """One MLP per observation group (group g -> hidden -> latent, ReLU on the latent);
+    returns the concatenated latents.
+
+    The G MLPs run together as batched matmuls (`torch.baddbmm` over groups), groups padded
+    to the widest one with zero inputs (padded weights get no gradient): one call per layer
+    instead of G small MLPs, which were most of the actor's cost. Each group's weights
+    start like an `nn.Linear` of its own fan-in.
+    """
 
     def __init__(self, group_dims: Sequence[int], latent: int, hidden: Sequence[int],
                  activation: str = "relu"):
         super().__init__()
-        self.nets = nn.ModuleList(mlp(d, latent, hidden, activation) for d in group_dims)
-        self.out_features = latent * len(group_dims)
+        from loco.models.mlp import ACTIVATIONS
+
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"activation={activation!r}: choose one of {sorted(ACTIVATIONS)}.")
+        dims = [int(d) for d in group_dims]
+        n, width = len(dims), max(dims)
+        # column of the concatenated input feeding (group, slot); `total` = a zero column
+        total, index, start = sum(dims), [], 0
+        for d in dims:
+            index.append(list(range(start, start + d)) + [total] * (width - d))
+            start += d
+        self.register_buffer("index", torch.tensor(index).flatten(), persistent=False)
+        self.n_groups, self.width = n, width
+        sizes = [width] + [int(h) for h in hidden] + [int(latent)]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for i in range(len(sizes) - 1):
+            fan_in = torch.tensor(dims if i == 0 else [sizes[i]] * n, dtype=torch.float32)
+            bound = fan_in.rsqrt().view(n, 1, 1)
+            w = (torch.rand(n, sizes[i], sizes[i + 1]) * 2 - 1) * bound
+            if i == 0:  # padded input rows: zero weights (and zero inputs, so zero grads)
+                for g, d in enumerate(dims):
+                    w[g, d:] = 0.0
+            self.weights.append(nn.Parameter(w))
+            self.biases.append(nn.Parameter((torch.rand(n, 1, sizes[i + 1]) * 2 - 1) * bound))
+        self.act = ACTIVATIONS[activation]()
+        self.out_features = int(latent) * n
 
     def forward(self, *groups: torch.Tensor) -> torch.Tensor:
-        return torch.cat([torch.relu(net(g)) for net, g in zip(self.nets, groups)], -1)
+        x = torch.cat(groups, -1)
+        lead = x.shape[:-1]
+        x = x.reshape(-1, x.shape[-1])
+        x = torch.cat([x, x.new_zeros(x.shape[0], 1)], -1).index_select(1, self.index)
+        h = x.view(-1, self.n_groups, self.width).transpose(0, 1)  # [G, B, width]
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            h = torch.baddbmm(b, h, w)
+            h = self.act(h) if i < last else torch.relu(h)
+        return h.transpose(0, 1).reshape(*lead, self.out_features)
 
 
 class PolicyUnit(nn.Module):
@@ -76,14 +117,19 @@ class CoordinatedActor(nn.Module):
 
     def weights(self, *groups: torch.Tensor) -> torch.Tensor:
         """Per-actuator mixing weights `[..., n_actions, K]` (softmax over K)."""
+        return self._weights_kn(*groups).transpose(-1, -2)
+
+    def _weights_kn(self, *groups: torch.Tensor) -> torch.Tensor:
+        # laid out [..., K, n_actions]: softmax over a non-last dim of size K is ~6x faster
+        # on CPU than over a last dim of size K
         logits = self.coordinator(self.coord_observers(*groups))
-        return torch.softmax(logits.unflatten(-1, (self.n_actions, len(self.units))), -1)
+        return torch.softmax(logits.unflatten(-1, (len(self.units), self.n_actions)), -2)
 
     def forward(self, *groups: torch.Tensor) -> torch.Tensor:
         if self.active is not None:
             return self.units[self.active](*groups)
-        actions = torch.stack([unit(*groups) for unit in self.units], -1)
-        return (self.weights(*groups) * actions).sum(-1)
+        actions = torch.stack([unit(*groups) for unit in self.units], -2)
+        return (self._weights_kn(*groups) * actions).sum(-2)
 
     def add_unit(self, copy_from: int) -> int:
         """Pool expansion: a new policy starting as a copy of policy `copy_from`; the
