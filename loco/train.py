@@ -25,13 +25,15 @@ def _no_algo_message() -> str:
 
 
 @hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
-def _main(cfg: DictConfig) -> None:
+def _main(cfg: DictConfig) -> float:
+    """Train; returns the run's best evaluation return (the objective a Hydra sweeper such
+    as Optuna maximises; -inf when the run made no evaluation)."""
     from loco.loop.run import run_recipe
 
     if "algo" not in cfg and not cfg.get("resume"):
         raise SystemExit(_no_algo_message())
     cfg = prepare_config(cfg)
-    run_recipe(cfg)
+    return float(run_recipe(cfg).best_return)
 
 
 def main() -> None:

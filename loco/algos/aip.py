@@ -19,7 +19,8 @@ Stages inside one run (`train`):
    sign for a cost), Polyak targets (tau). Before the sessions: a no-assistance baseline
    and an evaluation of the frozen offline policy; after each session: an evaluation of
    the adapted policy (no noise, no updates). Results: `sessions.csv`,
-   `participants.csv` (Table 1 analogue).
+   `participants.csv` (Table 1 analogue); each participant's adapted actor (after its last
+   session) is kept in the checkpoint's `extra["adapted_actors"]`.
 
 A checkpoint is written after the offline stage and at the end of each session; a
 resumed run continues at the next session (mid-session checkpoints are refused).
@@ -402,6 +403,9 @@ def _finish_session(cfg: DictConfig, run: Run, modules: dict[str, nn.Module],
     rec = {**pending, **_summary([run_session(env, modules["actor"], eval_n)], "eval_")}
     env.close()
     run.extra["sessions"].append({"frames": run.frames, **rec})
+    # each participant's adapted actor (its last session) for the timing figure (Fig. 4)
+    run.extra.setdefault("adapted_actors", {})[str(pid)] = {
+        k: v.detach().clone() for k, v in modules["actor"].state_dict().items()}
     run.extra["pending"] = None
     _write_tables(run)
     run.save()

@@ -168,8 +168,9 @@ def excitation_heatmap(traces: R.MilestoneTraces | PathLike, episode: int = 0,
                        save: PathLike | None = None) -> Figure:
     """Paper 004 Fig. 3 style: one test episode's muscle excitations as a heat map
     (muscle x time, 0-1) per leg, and traces of a few muscles below. `traces`: from
-    `load_milestone_traces`, an .npz, or a run folder (its last milestone). With `names`
-    ending `_r`/`_l` the legs get separate panels."""
+    `load_milestone_traces`, an .npz, or a run folder (its last milestone). `names`
+    default to the run's actuator names (env_info.json); names ending `_r`/`_l` put the
+    legs in separate panels."""
     if not isinstance(traces, R.MilestoneTraces):
         traces = R.load_milestone_traces(traces)
     if not 0 <= episode < len(traces.lengths):
@@ -177,7 +178,9 @@ def excitation_heatmap(traces: R.MilestoneTraces | PathLike, episode: int = 0,
                          f"{len(traces.lengths)} episodes.")
     act = traces.episode(episode)
     n = act.shape[1]
-    names = list(names) if names is not None else [f"a{i}" for i in range(n)]
+    if names is None:  # the run's env_info.json (muscle names), else a0, a1, ...
+        names = traces.names or [f"a{i}" for i in range(n)]
+    names = list(names)
     if len(names) != n:
         raise ValueError(f"{len(names)} names for {n} actions in {traces.name}.")
     sides = _sides(names)

@@ -32,6 +32,10 @@ PRODUCERS = {
     "algo.stages; loco.loop.milestones.milestone_report)",
     "milestones": "a staged recipe's milestone evaluations (`+algo=ddpg_coord`, "
     "algo.stages; loco.loop.milestones.milestone_report)",
+    "participants.csv": "`+algo=aip env=exosuit` (paper 003: one row per participant)",
+    "sessions.csv": "`+algo=aip env=exosuit` (paper 003: one row per online session)",
+    "env_info.json": "`python -m loco.train` when the run builds its env "
+    "(loco.loop.env_info; runs made before it was added lack it)",
 }
 
 
@@ -125,6 +129,28 @@ def _with_config(df: pd.DataFrame, folder: Path, config: ConfigCols) -> pd.DataF
     return df
 
 
+def load_env_info(path: PathLike) -> dict[str, Any]:
+    """A run's `env_info.json` (`loco.loop.env_info`): action (muscle) names, observation
+    groups and sizes, reward term names, control_dt."""
+    import json
+
+    folder = _one_run(path) if not is_run(path) else Path(path)
+    file = folder / "env_info.json"
+    if not file.is_file():
+        raise _missing(folder, "env_info.json")
+    return json.loads(file.read_text())
+
+
+def action_names(path: PathLike) -> list[str] | None:
+    """The run's action names from env_info.json, None when the run has none."""
+    if not is_run(path):
+        return None
+    try:
+        return list(load_env_info(path)["action_names"])
+    except (RunFolderError, KeyError, TypeError):
+        return None
+
+
 # ---- CSV tables ------------------------------------------------------------------------
 def _load_csv(path: PathLike, name: str, config: ConfigCols) -> pd.DataFrame:
     """Concatenate `<run>/<name>` over the runs under `path`; runs of a sweep that lack
@@ -210,11 +236,13 @@ def load_terms(path: PathLike, config: ConfigCols = ("seed",)) -> pd.DataFrame:
 @dataclass
 class MilestoneTraces:
     """One milestone's test episodes (`milestones/<name>.npz`): `lengths` [episodes] and
-    `actions` [episodes, max_steps, n_actions], NaN after each episode's end."""
+    `actions` [episodes, max_steps, n_actions], NaN after each episode's end; `names`:
+    the action (muscle) names from the run's env_info.json when it has one."""
 
     name: str
     lengths: np.ndarray
     actions: np.ndarray
+    names: list[str] | None = None
 
     def episode(self, i: int) -> np.ndarray:
         """Episode i's excitations [steps, n_actions], without the NaN padding."""
@@ -233,7 +261,7 @@ def milestone_names(path: PathLike) -> list[str]:
 def load_milestone_traces(path: PathLike, name: str | None = None) -> MilestoneTraces:
     """A milestone's traces: `path` is an .npz file, or a run folder with `name` (default:
     its last milestone)."""
-    file = Path(path)
+    file, folder = Path(path), None
     if file.suffix != ".npz":
         folder = file if is_run(file) else _one_run(file)
         name = name or milestone_names(folder)[-1]
@@ -248,8 +276,13 @@ def load_milestone_traces(path: PathLike, name: str | None = None) -> MilestoneT
             if key not in data:
                 raise RunFolderError(f"{file} has no '{key}' array; it was not written by "
                                      "loco.loop.milestones.milestone_report.")
-        return MilestoneTraces(file.stem, data["lengths"].astype(float),
-                               data["actions"].astype(float))
+        actions = data["actions"].astype(float)
+        if folder is None and is_run(file.parent.parent):  # <run>/milestones/<name>.npz
+            folder = file.parent.parent
+        names = action_names(folder) if folder is not None else None
+        if names is not None and len(names) != actions.shape[-1]:
+            names = None
+        return MilestoneTraces(file.stem, data["lengths"].astype(float), actions, names)
 
 
 def episode_lengths(path: PathLike, config: ConfigCols = ("seed",)) -> pd.DataFrame:

@@ -1,4 +1,5 @@
-"""TorchRL collectors chosen by `collector.name`: sync (one process) or multi (processes)."""
+"""TorchRL collectors chosen by `collector.name`: sync (one process), multi / multi_async
+(processes) or ray (Ray actors, possibly on other machines; see `loco.loop.ray_collector`)."""
 
 from __future__ import annotations
 
@@ -44,7 +45,15 @@ def make_collector(
     )
     name = cfg.collector.name
     workers = int(cfg.collector.get("num_workers", 1))
-    if name == "sync":
+    if name == "ray":  # Ray is imported there, only when chosen
+        from loco.loop.ray_collector import make_ray_collector
+
+        collector = make_ray_collector(
+            cfg, env_fn, policy, frames_per_batch=kwargs["frames_per_batch"],
+            total_frames=remaining, init_random_frames=kwargs["init_random_frames"] or 0,
+            device=device, collector_kwargs={"auto_register_policy_transforms": True},
+        )
+    elif name == "sync":
         collector = Collector(env_fn, policy, **kwargs)
     elif name in ("multi", "multi_async"):
         cls = MultiSyncCollector if name == "multi" else MultiAsyncCollector
@@ -53,6 +62,6 @@ def make_collector(
         schemes = {"policy": SharedMemWeightSyncScheme(atomic=True)}
         collector = cls([env_fn] * workers, policy, weight_sync_schemes=schemes, **kwargs)
     else:
-        raise ValueError(f"collector.name={name!r}: choose sync, multi or multi_async.")
+        raise ValueError(f"collector.name={name!r}: choose sync, multi, multi_async or ray.")
     collector.set_seed(int(cfg.seed) + int(frames_done))
     return collector

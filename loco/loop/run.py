@@ -30,6 +30,8 @@ from loco.imports import import_object
 from loco.loop import checkpoint as ckpt
 from loco.loop.collectors import make_collector
 from loco.loop.config import check_same_config, resolve_device
+from loco.loop.env_info import FILE as ENV_INFO
+from loco.loop.env_info import write_env_info
 from loco.loop.evaluation import evaluate_policy
 from loco.loop.guards import check_batch_finite
 from loco.loop.metrics import CsvTable, Metrics
@@ -110,6 +112,8 @@ class Run:
         env = self.env_fn(seed_offset, single_world)()
         if not self.env_state:
             self.env_state = get_env_state(env)
+        if not (self.dir / ENV_INFO).is_file():  # actuator/group/term names for analysis
+            write_env_info(self.dir, env)
         names = getattr(getattr(env, "base_env", env), "reward_term_names", None)
         if names is not None:
             self.reward_term_names = list(names)

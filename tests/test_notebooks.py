@@ -1,0 +1,132 @@
+"""Notebooks 03-06 executed headless with papermill against tiny real runs made here (a
+sac_vec walk with and without the IMU terms, an aip exosuit run, a 4-job Hydra multirun of
+sac on Pendulum), plus what those runs write for the analysis: env_info.json and
+deterministic rollouts of their checkpoints. (01/02 run in tests/test_analysis.py.)"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import ROOT, loco_cli, make_cfg, train_in_process
+
+from loco.analysis import runs as R
+from loco.analysis.rollout import load_rollout, record_rollout
+
+needs_nb = pytest.mark.skipif(
+    any(importlib.util.find_spec(m) is None for m in ("matplotlib", "papermill", "ipykernel")),
+    reason="notebooks run with papermill + ipykernel and draw with matplotlib "
+    "(pip install -e '.[dev]')")
+
+WALK = ["+algo=sac_vec", "progress=false", "eval_episodes=1", "frames_per_batch=100",
+        "collector.init_random_frames=100", "buffer.batch_size=16", "algo.utd_ratio=0.02",
+        "algo.actor.hidden=32", "algo.critic.hidden=32", "eval_every=200",
+        "env.max_episode_steps=120", "env.num_worlds=4", "total_frames=200"]
+AIP = ["+algo=aip", "progress=false", "algo.hidden=[32,32]", "algo.participants=[1,2]",
+       "algo.sessions=2", "env.max_episode_steps=5", "total_frames=20", "checkpoint_every=5",
+       "algo.offline.episodes=2", "algo.offline.cycles=30", "algo.eval_samples=3",
+       "algo.summary_samples=2"]
+SWEEP = ["-m", "+algo=sac", "env=gym", "env.id=Pendulum-v1", "total_frames=300",
+         "frames_per_batch=100", "collector.init_random_frames=100", "eval_every=100",
+         "eval_episodes=1", "checkpoint_every=0", "progress=false", "algo.hidden=[16,16]",
+         "buffer.batch_size=16", "algo.utd_ratio=0.1", "env.max_episode_steps=50",
+         "seed=0,1", "algo.lr_actor=0.001,0.0003"]
+
+
+@pytest.fixture(scope="module")
+def walks(tmp_path_factory) -> Path:
+    """`<root>/imu` (env=walk_imu, rollout recorded here) and `<root>/no_imu` (env=walk,
+    no rollout yet: notebook 03 records it)."""
+    root = tmp_path_factory.mktemp("walks")
+    train_in_process(make_cfg(*WALK, "env=walk_imu"), root / "imu")
+    train_in_process(make_cfg(*WALK, "env=walk"), root / "no_imu")
+    record_rollout(root / "imu", max_steps=120)
+    return root
+
+
+@pytest.fixture(scope="module")
+def aip_run(tmp_path_factory) -> Path:
+    run = tmp_path_factory.mktemp("aip") / "run"
+    train_in_process(make_cfg(*AIP), run)
+    return run
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("multirun") / "sweep"
+    out = loco_cli("loco.train", *SWEEP, f"hydra.sweep.dir={root}", timeout=240)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return root
+
+
+def test_env_info_names_actuators_groups_and_terms(walks, aip_run, sweep):
+    info = R.load_env_info(walks / "imu")
+    muscles = info["action_names"]
+    assert len(muscles) == 22 and muscles[0] == "abd_r" and muscles[-1] == "tib_ant_l"
+    assert info["obs_groups"] == {"pelvis": 9, "r_leg": 44, "l_leg": 44, "v_tgt": 242}
+    assert {"alive", "imu_roll", "imu_yaw"} <= set(info["reward_terms"])
+    assert info["control_dt"] == 0.01 and info["body"] == "gait14dof22musc"
+    assert "imu_roll" not in R.load_env_info(walks / "no_imu")["reward_terms"]
+    exo = R.load_env_info(aip_run)
+    assert exo["action_names"] == ["t1", "d1", "t2", "d2"] and exo["obs_groups"]["observation"] == 5
+    gym = json.loads((sweep / "0" / "env_info.json").read_text())
+    assert gym["env"] == "GymEnv" and gym["action_names"] == ["a0"] and gym["control_dt"] == 0.05
+    assert gym["obs_groups"] == {"observation": 3} and gym["reward_terms"] is None
+
+
+def test_rollout_of_a_real_checkpoint_is_deterministic(walks, sweep, tmp_path):
+    r = load_rollout(walks / "imu")
+    n = int(r.lengths[0])
+    assert 0 < n <= 120 and r.arrays["qpos"].shape[:2] == (1, n)
+    assert r.joint_names[:3] == ["hip_flexion_r", "hip_adduction_r", "knee_angle_r"]
+    assert r.action_names == R.load_env_info(walks / "imu")["action_names"]
+    for key in ("joints", "ground_xy", "imu_rpy", "grf", "action"):
+        assert np.isfinite(r.episode(key)).all(), key
+    assert np.abs(r.episode("ground_xy")[0]).max() < 0.05, "starts at the origin"
+    again = record_rollout(walks / "imu", name="again", max_steps=120)
+    np.testing.assert_array_equal(load_rollout(again).episode("qpos"), r.episode("qpos"))
+    with pytest.raises(R.RunFolderError, match="not a loco MuJoCo task.*env=walk"):
+        record_rollout(sweep / "0")
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    (bare / "config.yaml").write_text((walks / "imu" / "config.yaml").read_text())
+    with pytest.raises(R.RunFolderError, match="has no checkpoints/.*loco.train"):
+        record_rollout(bare)
+
+
+@needs_nb
+@pytest.mark.parametrize("name, fixture, param, extra", [
+    ("03_imu_tracking", "walks", "run_dir", {"max_steps": 120}),
+    ("04_gait_kinematics", "walks", "run_dir", {}),
+    ("05_exosuit_adaptation", "aip_run", "run_dir", {"samples": 3}),
+    ("06_sweep_comparison", "sweep", "sweep_dir", {}),
+])
+def test_notebook_runs_headless(request, tmp_path, name, fixture, param, extra):
+    import papermill as pm
+
+    folder = request.getfixturevalue(fixture)
+    if name == "04_gait_kinematics":
+        folder = folder / "imu"
+    out = tmp_path / f"{name}.ipynb"
+    pm.execute_notebook(str(ROOT / "notebooks" / f"{name}.ipynb"), str(out),
+                        parameters={param: str(folder), "out_dir": str(tmp_path / "fig"),
+                                    **extra},
+                        kernel_name="python3", cwd=str(ROOT), progress_bar=False)
+    text = out.read_text()
+    assert '"image/png"' in text, "the notebook shows its figures"
+    pngs = sorted(p.stem for p in (tmp_path / "fig").glob("*.png"))
+    expected = {"03_imu_tracking": ["imu_tracking", "pelvis_path"],
+                "04_gait_kinematics": ["excitation", "excitation_cycle", "joint_kinematics"],
+                "05_exosuit_adaptation": ["exosuit_adaptation", "exosuit_timing"],
+                "06_sweep_comparison": ["sweep_curves", "sweep_eval"]}[name]
+    assert pngs == expected
+    if name == "03_imu_tracking":
+        assert (folder / "no_imu" / "rollouts" / "rollout.npz").is_file(), "recorded by 03"
+        assert "rmse_roll_deg" in text and "'no_imu'" in text, "both runs compared"
+    if name == "05_exosuit_adaptation":
+        assert (folder / "rollouts" / "exosuit_timing.npz").is_file()
+    if name == "06_sweep_comparison":
+        assert "comparing by algo.lr_actor" in text and "[0, 1]" in text
