@@ -43,6 +43,8 @@ def launch(terrain: str, dist: str, seed: int, workdir: Path, extra: list[str]
            f"algo.action_dist={dist}", f"seed={seed}", "env.num_worlds=16",
            "total_frames=204800000", "eval_every=40960", "checkpoint_every=40960",
            "progress=false", f"hydra.run.dir={run_dir}", *extra]
+    if (run_dir / "checkpoints" / "last.pt").is_file():  # a later phase continues the run
+        cmd.append(f"resume={run_dir}")
     log = open(workdir / f"{terrain}_{dist}_seed{seed}.log", "w")
     # SIGINT back to default: a shell's background job inherits it ignored, and a Python
     # started so never raises KeyboardInterrupt (no checkpoint at the deadline).
