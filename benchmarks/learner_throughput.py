@@ -239,6 +239,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     ap.add_argument("--seconds", type=float, default=8.0)
     ap.add_argument("--recipes", nargs="*", default=list(RECIPES))
     ap.add_argument("--no-write", action="store_true")
+    ap.add_argument("--out", type=Path, default=OUT, help="results file (Markdown)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     seconds = 2.0 if args.quick else args.seconds
@@ -297,9 +298,9 @@ def write(rows: list[dict], seconds: float, args) -> None:
         lines.append(f"| {r['recipe']} | {r['batch']} | {r['mode']} | {r['updates_per_s']:.1f} "
                      f"| {r['sample_ms']:.2f} | {r['update_ms']:.2f} | {r['priority_ms']:.2f} "
                      f"| {r['replay_share']:.0%} | {r['notes']} |")
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text("\n".join(lines) + "\n")
-    print(f"wrote {OUT}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
