@@ -271,6 +271,15 @@ def main(argv: list[str] | None = None) -> list[dict]:
     return rows
 
 
+def table_row(r: dict) -> str:
+    """One Markdown row of the learner table (a failed compile keeps its error)."""
+    if "error" in r:
+        return f"| {r['recipe']} | | {r['mode']} | failed | | | | | {r['error']} |"
+    return (f"| {r['recipe']} | {r['batch']} | {r['mode']} | {r['updates_per_s']:.1f} "
+            f"| {r['sample_ms']:.2f} | {r['update_ms']:.2f} | {r['priority_ms']:.2f} "
+            f"| {r['replay_share']:.0%} | {r['notes']} |")
+
+
 def write(rows: list[dict], seconds: float, args) -> None:
     import mujoco
     import torchrl
@@ -291,13 +300,7 @@ def write(rows: list[dict], seconds: float, args) -> None:
         "| replay share | notes |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-        if "error" in r:
-            lines.append(f"| {r['recipe']} | | {r['mode']} | failed | | | | | {r['error']} |")
-            continue
-        lines.append(f"| {r['recipe']} | {r['batch']} | {r['mode']} | {r['updates_per_s']:.1f} "
-                     f"| {r['sample_ms']:.2f} | {r['update_ms']:.2f} | {r['priority_ms']:.2f} "
-                     f"| {r['replay_share']:.0%} | {r['notes']} |")
+    lines += [table_row(r) for r in rows]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")

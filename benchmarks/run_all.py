@@ -124,16 +124,10 @@ def main() -> None:
 
     lines += ["", "## 2. Learner updates/s (paper batch sizes)", "",
               "| recipe | batch | mode | updates/s | sample ms | loss+step ms | priority ms "
-              "| replay share (bar <= 25 %) |", "|---|---|---|---|---|---|---|---|"]
+              "| replay share (bar <= 25 %) | notes |", "|---|---|---|---|---|---|---|---|---|"]
     largs = ["--no-write", "--seconds", "2" if args.quick else "8"]
     rows = lrnb.main(largs + (["--compile"] if args.compile else []))
-    for r in rows:
-        if "error" in r:
-            lines.append(f"| {r['recipe']} | | {r['mode']} | failed: {r['error']} | | | | |")
-            continue
-        lines.append(f"| {r['recipe']} | {r['batch']} | {r['mode']} | {r['updates_per_s']:.1f} "
-                     f"| {r['sample_ms']:.2f} | {r['update_ms']:.2f} | {r['priority_ms']:.2f} | "
-                     f"{r['replay_share']:.0%} |")
+    lines += [lrnb.table_row(r) for r in rows]
 
     lines += ["", "## 3. End to end at the recipes' defaults (short runs)", "",
               "| recipe | env frames/s | updates/s | frames | process s |", "|---|---|---|---|---|"]

@@ -51,3 +51,20 @@ def loco_cli(module: str, *args: str, cwd: Path | None = None, timeout: float = 
 @pytest.fixture
 def tmp_run(tmp_path: Path) -> Path:
     return tmp_path / "run"
+
+
+def zeroed_ddpg_actor(cfg: DictConfig):
+    """(run, actor, action bound) for a ddpg config: the actor's weights all zero, so the
+    collector's first actions are 0 and a weight push is visible in the next batch."""
+    import torch
+
+    from loco.algos import ddpg
+    from loco.envs import make_env
+
+    run = Run(cfg=cfg, dir=None, device=torch.device("cpu"))
+    env = make_env(cfg.env)
+    actor = ddpg.build(cfg, env)["actor"]
+    with torch.no_grad():
+        for p in actor.parameters():
+            p.zero_()
+    return run, actor, float(env.action_spec_unbatched.space.high)

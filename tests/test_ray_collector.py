@@ -16,7 +16,7 @@ import time
 import pandas as pd
 import pytest
 import torch
-from conftest import FAST, ROOT, loco_cli, make_cfg, train_in_process
+from conftest import FAST, ROOT, loco_cli, make_cfg, train_in_process, zeroed_ddpg_actor
 
 TINY_SAC_VEC = [
     "+algo=sac_vec", "progress=false", "collector=ray", "collector.num_workers=2",
@@ -70,21 +70,12 @@ def test_ray_workers_get_new_weights_and_batches_are_per_world_rows():
     """Two actors in two processes; a batch is [workers * worlds, T]; after
     update_policy_weights_() the workers act with the learner's new weights."""
     pytest.importorskip("ray")
-    from loco.algos import ddpg
-    from loco.envs import make_env
     from loco.loop.collectors import make_collector
     from loco.loop.ray_collector import ray_worker_pids
-    from loco.loop.run import Run
 
     cfg = make_cfg("+algo=ddpg", *FAST, "collector=ray", "collector.num_workers=2",
                    "frames_per_batch=40", "total_frames=200", "collector.init_random_frames=0")
-    run = Run(cfg=cfg, dir=None, device=torch.device("cpu"))
-    env = make_env(cfg.env)
-    actor = ddpg.build(cfg, env)["actor"]
-    high = float(env.action_spec_unbatched.space.high)
-    with torch.no_grad():
-        for p in actor.parameters():
-            p.zero_()
+    run, actor, high = zeroed_ddpg_actor(cfg)
     collector = make_collector(cfg, run.env_fn(), actor, 0, torch.device("cpu"))
     try:
         pids = ray_worker_pids(collector)

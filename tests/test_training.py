@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 import torch
-from conftest import FAST, make_cfg, train_in_process
+from conftest import FAST, make_cfg, train_in_process, zeroed_ddpg_actor
 
 from loco.algos import sac
 from loco.envs import make_env
@@ -113,19 +113,11 @@ def test_multi_process_collector_trains(tmp_run):
 
 def test_multi_collector_workers_receive_new_weights():
     """After update_policy_weights_(), worker actions come from the updated policy."""
-    from loco.algos import ddpg
     from loco.loop.collectors import make_collector
-    from loco.loop.run import Run
 
     cfg = make_cfg("+algo=ddpg", *FAST, "collector=multi", "collector.num_workers=2",
                    "frames_per_batch=20", "total_frames=100", "collector.init_random_frames=0")
-    run = Run(cfg=cfg, dir=None, device=torch.device("cpu"))
-    env = make_env(cfg.env)
-    actor = ddpg.build(cfg, env)["actor"]
-    high = float(env.action_spec_unbatched.space.high)
-    with torch.no_grad():
-        for p in actor.parameters():
-            p.zero_()
+    run, actor, high = zeroed_ddpg_actor(cfg)
     collector = make_collector(cfg, run.env_fn(), actor, 0, torch.device("cpu"))
     try:
         it = iter(collector)
