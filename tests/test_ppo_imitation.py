@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 import torch
@@ -200,10 +201,61 @@ def test_recipe_runs_on_amputee_and_checkpoints(tmp_run):
     assert set(out["action"][:, 15:].unique().tolist()) <= {-1.0, 0.0, 1.0}
 
 
-def test_bc_pretrain_is_refused_with_reason():
-    cfg = make_cfg("+algo=ppo_imitation", "algo.bc_pretrain=true")
-    with pytest.raises(ValueError, match="bc_pretrain"):
-        ppo_imitation.build(cfg, make_env(cfg.env, seed=0))
+# ---- imitation as a prior (behaviour cloning of a PD tracker of the reference) --------------
+def test_pd_expert_matches_the_formula_on_a_set_state():
+    from loco.algos.bc_prior import motor_joints, pd_expert
+
+    cfg = make_cfg("+algo=ppo_imitation", "env.num_worlds=2", "env.observe_phase=true")
+    env = make_env(cfg.env, seed=0)
+    env.reset()
+    task, sim = env.base_env.task, env.base_env.sim
+    idx, joints, q_adr, v_adr = motor_joints(task)
+    assert joints == ["knee_angle_l", "ankle_angle_l"] and list(idx) == [15, 16]
+    task.t[:] = [10, 40]
+    sim.buf["qpos"][:, q_adr] = [[-0.3, 0.1], [0.0, -0.2]]
+    sim.buf["qvel"][:, v_adr] = [[1.0, -2.0], [0.5, 0.0]]
+    cols = [task.gait.names.index(j) for j in joints]
+    want = []
+    for w, t in enumerate([10, 40]):
+        i = (t + 1) % len(task.gait.positions)  # next step's phase, 100 Hz reference
+        q_ref, qd_ref = task.gait.positions[i, cols], task.gait.velocities[i, cols]
+        q, qd = sim.buf["qpos"][w, q_adr], sim.buf["qvel"][w, v_adr]
+        want.append(np.clip(2.0 * (q_ref - q) + 0.05 * (qd_ref - qd), -1, 1))
+    np.testing.assert_allclose(pd_expert(task, sim, kp=2.0, kd=0.05), np.array(want))
+    obs = env.reset()["obs"]
+    assert obs["phase"].shape == (2, 2)  # sin, cos of the phase
+
+
+def test_bc_prior_fits_the_motor_outputs_to_the_expert(tmp_run):
+    from loco.algos.bc_prior import collect, mean_action
+
+    over = ["env.num_worlds=4", "env.observe_phase=true", "algo.action_dist=gaussian",
+            "algo.hidden=[64,64]", "algo.bc.frames=512", "algo.bc.epochs=30",
+            "algo.bc.minibatch=128", "algo.bc.lr=3e-3", "env.max_episode_steps=50"]
+    cfg = make_cfg("+algo=ppo_imitation", *over)
+    env = make_env(cfg.env, seed=0)
+    torch.manual_seed(0)
+    actor = ppo_imitation.build(cfg, env)["actor"]
+    stats = ppo_imitation._bc_prior(cfg, None, env, {"actor": actor})
+    assert stats["bc_mse_after"] < 0.5 * stats["bc_mse_before"], stats
+    data, target = collect(env, actor, 256, 2.0, 0.05)  # fresh states, after the fit
+    with torch.no_grad():
+        fitted = ((mean_action(actor, data)[:, 15:] - target) ** 2).mean()
+    assert fitted < 0.5 * (target ** 2).mean(), "better than commanding zero torque"
+    # the recipe with the prior runs end to end and records the prior's scalars
+    cfg = make_cfg("+algo=ppo_imitation", *over, "algo.bc_pretrain=true", "progress=false",
+                   "total_frames=256", "frames_per_batch=128", "algo.minibatch_size=64",
+                   "eval_every=0", "algo.bc.epochs=2")
+    run = train_in_process(cfg, tmp_run)
+    payload = ckpt.load_file(tmp_run / "checkpoints" / "last.pt")
+    assert run.frames == 256 and payload["extra"]["prepare"]["bc_states"] >= 512
+
+
+def test_bc_pretrain_without_the_phase_is_refused_with_the_fix(tmp_run):
+    cfg = make_cfg("+algo=ppo_imitation", "algo.bc_pretrain=true", "progress=false",
+                   "env.num_worlds=2")
+    with pytest.raises(ValueError, match="env.observe_phase=true"):
+        train_in_process(cfg, tmp_run)
 
 
 @pytest.mark.parametrize("dist,squash", DISTS)

@@ -30,5 +30,13 @@ algo:
   activation: tanh          # Table 3.2
   value_hidden: ${.hidden}  # separate value network, same shape
   value_activation: ${.activation}
-  bc_pretrain: false        # behaviour cloning on the reference: not supported (no expert
-                            # actions; no gait phase in the observation) -- see the recipe
+  bc_pretrain: false        # true: before PPO, clone the prosthesis-motor outputs onto a PD
+                            # tracker of the reference knee/ankle angles (loco.algos.bc_prior;
+                            # muscles have no expert); needs env.observe_phase=true
+  bc:
+    frames: 20480           # states collected (policy muscles, expert motors)
+    epochs: 10
+    minibatch: 512
+    lr: 1.0e-3
+    kp: 2.0                 # control units per rad (x 150 Nm motor: 300 Nm/rad)
+    kd: 0.05                # control units per rad/s

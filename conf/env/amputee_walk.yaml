@@ -12,6 +12,8 @@ control_dt: 0.01            # s per action
 max_episode_steps: 1000
 fall_height: 0.6            # m, pelvis height that ends the episode ("alive", Eq. 3.2)
 init_noise: 0.0
+observe_phase: false        # true: add a `phase` group (sin, cos of the gait phase); not in
+                            # paper 002's Table 3.1, needed by algo.bc_pretrain
 gait_reference: null        # path for loco.data.reference.load_gait_reference (null: its default)
 gait_reference_array: null  # or inline {names: [...], positions: [[...]], velocities: [[...]]}
 imitation:

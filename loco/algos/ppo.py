@@ -51,10 +51,14 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module]) -> ClipPPOLoss:
     return loss
 
 
-def train(cfg: DictConfig, run: Run, build_fn=None) -> None:
-    """PPO on the modules of `build_fn` (default: this recipe's `build`)."""
+def train(cfg: DictConfig, run: Run, build_fn=None, prepare_fn=None) -> None:
+    """PPO on the modules of `build_fn` (default: this recipe's `build`). `prepare_fn(cfg,
+    run, env, modules)` runs once on a fresh run before PPO (e.g. a behaviour-cloning prior);
+    its scalars go to `run.extra["prepare"]` (saved with the checkpoints)."""
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in (build_fn or build)(cfg, env).items()}
+    if prepare_fn is not None and run.frames == 0:
+        run.extra["prepare"] = prepare_fn(cfg, run, env, modules)
     env.close()
     loss = make_loss(cfg, modules).to(run.device)
     optim = torch.optim.Adam(loss.parameters(), lr=float(cfg.algo.lr))

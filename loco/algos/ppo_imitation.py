@@ -7,10 +7,10 @@ The loss is the baseline recipe's (`loco.algos.ppo.make_loss`: TorchRL `ClipPPOL
 `algo.action_dist` (`loco.models.ppo_actors`: the paper's multi-binary with paired motor
 outputs, a state-independent-log-std Gaussian, or a scaled Beta) and a separate value MLP.
 
-Behaviour-cloning pre-training on the reference trajectory (`algo.bc_pretrain`) is not
-offered: the reference gives joint angles, while the policy outputs muscle excitations and
-motor commands (no expert actions exist to clone), and the observation (Table 3.1) holds no
-gait phase, so a phase-indexed target is not a function of what the policy sees.
+Imitation as a prior (`algo.bc_pretrain=true`, settings `algo.bc`): before PPO, the policy's
+prosthesis-motor outputs are behaviour-cloned onto a PD tracker of the reference gait's
+knee/ankle angles (`loco.algos.bc_prior`; muscles have no expert and are not cloned; needs
+`env.observe_phase=true`).
 """
 
 from __future__ import annotations
@@ -28,9 +28,6 @@ from loco.models.ppo_actors import ppo_actor
 def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
     """Policy (`algo.action_dist`) and a separate value network (Table 3.2)."""
     a = cfg.algo
-    if a.get("bc_pretrain", False):
-        raise ValueError("algo.bc_pretrain=true is not supported: see the module docstring of "
-                         "loco.algos.ppo_imitation (no expert actions, no phase observed).")
     n_obs = obs_dim(env)
     return {
         "actor": ppo_actor(
@@ -47,4 +44,11 @@ def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
 
 def train(cfg: DictConfig, run: Run) -> None:
     """The PPO loop of `loco.algos.ppo` over this recipe's actor and value network."""
-    ppo.train(cfg, run, build_fn=build)
+    prepare = _bc_prior if cfg.algo.get("bc_pretrain", False) else None
+    ppo.train(cfg, run, build_fn=build, prepare_fn=prepare)
+
+
+def _bc_prior(cfg: DictConfig, run: Run, env, modules: dict[str, nn.Module]) -> dict:
+    from loco.algos.bc_prior import pretrain
+
+    return pretrain(cfg, env, modules["actor"])

@@ -8,6 +8,10 @@ Controls (17): 15 muscle excitations in [0, 1] and the prosthetic knee and ankle
 ``actuators`` 12 (per motor: force, speed, control, activation, power = force x speed,
 stress = force / peak force). Flat or uneven terrain (``terrain``).
 
+With ``observe_phase`` a ``phase`` group (sin, cos of 2 pi x the gait phase) is added: not
+in Table 3.1, but a phase-indexed target is only a function of what the policy sees with it
+(the behaviour-cloning prior of `loco.algos.bc_prior` needs it).
+
 Reward terms (`loco.rewards.imitation`, weights in conf/env/amputee_walk.yaml): imitation
 of the reference gait's hip/knee/ankle positions and velocities at the gait phase
 ``t * dt / period`` (Eq. 3.3), distance travelled and alive (Eq. 3.2), 0.6 / 0.4 (Eq. 3.4).
@@ -97,6 +101,8 @@ class AmputeeWalkTask(Task):
             "muscle": (3 * nm, lambda s: s.muscle),
             "actuators": (6 * len(self.mot), lambda s: s.actuators),
         }
+        if cfg.get("observe_phase", False):  # not in Table 3.1: for the BC prior
+            self.groups["phase"] = (2, lambda s: s.phase_sc)
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
         super().reset(sim, idx)
@@ -124,7 +130,8 @@ class AmputeeWalkTask(Task):
             imit_q_ref=np.asarray(q_ref)[:, self.ref_cols],
             imit_qd_ref=np.asarray(qd_ref)[:, self.ref_cols],
             imit_alpha_pos=self.alpha_pos, imit_alpha_vel=self.alpha_vel,
-            pelvis_dx=x - self.prev_x, pelvis_x=x,
+            pelvis_dx=x - self.prev_x, pelvis_x=x, phase=phase,
+            phase_sc=np.stack([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], 1),
         )
 
     def terminated(self, s: SimpleNamespace) -> np.ndarray:
