@@ -5,6 +5,9 @@ Each condition is `python -m loco.train +algo=sac_vec env=<walk|walk_imu> ...`; 
 time budget the runs get SIGINT (they checkpoint and stop). Writes
 `benchmarks/results/sac_vec_walk.csv` (every metrics row of every run) and
 `sac_vec_walk.md` (return vs frames and wall time; mean |IMU deviation| per step).
+The policy and critic see the 97-value body state without the target field, as paper 000's
+first stage (section 3: inputs 97 / 119; the field comes in with distillation):
+`env.obs_exclude=[v_tgt]` (override it among the extra arguments to change that).
 
     python benchmarks/sac_vec_walk.py --minutes 30 --seeds 0
 """
@@ -30,7 +33,8 @@ CONDITIONS = {"no_imu": "walk", "imu": "walk_imu"}
 def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subprocess.Popen:
     run_dir = workdir / f"{condition}_seed{seed}"
     cmd = [sys.executable, "-m", "loco.train", "+algo=sac_vec", f"env={CONDITIONS[condition]}",
-           "env.difficulty=1", f"seed={seed}", "total_frames=100000000", "eval_every=0",
+           "env.difficulty=1", "env.obs_exclude=[v_tgt]", f"seed={seed}",
+           "total_frames=100000000", "eval_every=0",
            "checkpoint_every=20000", "progress=false", f"hydra.run.dir={run_dir}", *extra]
     log = open(workdir / f"{condition}_seed{seed}.log", "w")
     # A shell's background jobs ignore SIGINT; restore it so the stop at the budget makes
