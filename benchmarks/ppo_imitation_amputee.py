@@ -19,15 +19,14 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import torch
+from budget import run_for, start
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
@@ -45,12 +44,7 @@ def launch(terrain: str, dist: str, seed: int, workdir: Path, extra: list[str]
            "progress=false", f"hydra.run.dir={run_dir}", *extra]
     if (run_dir / "checkpoints" / "last.pt").is_file():  # a later phase continues the run
         cmd.append(f"resume={run_dir}")
-    log = open(workdir / f"{terrain}_{dist}_seed{seed}.log", "w")
-    # SIGINT back to default: a shell's background job inherits it ignored, and a Python
-    # started so never raises KeyboardInterrupt (no checkpoint at the deadline).
-    return subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env={**os.environ, "RL_WARNINGS": "0"},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    return start(cmd, ROOT, workdir / f"{terrain}_{dist}_seed{seed}.log")
 
 
 def discover(workdir: Path) -> list[tuple[str, str, int]]:
@@ -191,18 +185,8 @@ def run_phase(terrain: str, args: argparse.Namespace, runs: list) -> None:
     phase = [(terrain, d, s) for s in args.seeds for d in args.dists]
     runs += phase
     procs = [launch(t, d, s, args.workdir, args.extra) for t, d, s in phase]
-    deadline = time.time() + 60 * args.minutes
-    while time.time() < deadline and any(p.poll() is None for p in procs):
-        time.sleep(15)
-        summarise(args.workdir, discover(args.workdir), name=args.name, title=args.title)
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(120)
-        except subprocess.TimeoutExpired:
-            p.kill()
+    run_for(procs, args.minutes, 15, lambda: summarise(
+        args.workdir, discover(args.workdir), name=args.name, title=args.title))
 
 
 def main() -> None:

@@ -15,15 +15,13 @@ first stage (section 3: inputs 97 / 119; the field comes in with distillation):
 from __future__ import annotations
 
 import argparse
-import os
 import platform
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pandas as pd
+from budget import run_for, start
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
@@ -36,12 +34,7 @@ def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subpro
            "env.difficulty=1", "env.obs_exclude=[v_tgt]", f"seed={seed}",
            "total_frames=100000000", "eval_every=0",
            "checkpoint_every=20000", "progress=false", f"hydra.run.dir={run_dir}", *extra]
-    log = open(workdir / f"{condition}_seed{seed}.log", "w")
-    # A shell's background jobs ignore SIGINT; restore it so the stop at the budget makes
-    # the run checkpoint and exit cleanly.
-    return subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-                            env={**os.environ, "RL_WARNINGS": "0"},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    return start(cmd, ROOT, workdir / f"{condition}_seed{seed}.log")
 
 
 def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True) -> None:
@@ -106,18 +99,7 @@ def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     runs = [(c, s) for s in args.seeds for c in CONDITIONS]
     procs = [launch(c, s, args.workdir, args.extra) for c, s in runs]
-    deadline = time.time() + 60 * args.minutes
-    while time.time() < deadline and any(p.poll() is None for p in procs):
-        time.sleep(30)
-        summarise(args.workdir, runs, echo=False)
-    for p in procs:
-        if p.poll() is None:
-            p.send_signal(signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(120)
-        except subprocess.TimeoutExpired:
-            p.kill()
+    run_for(procs, args.minutes, 30, lambda: summarise(args.workdir, runs, echo=False))
     summarise(args.workdir, runs)
 
 
