@@ -172,6 +172,8 @@ def make_ray_collector(
             self._check_alive()  # a dead rank would block the torch.distributed send
             try:
                 super().update_policy_weights_(policy_or_weights, **kwargs)
+            except ray.exceptions.RayActorError as err:  # died while acknowledging
+                self._lost(err)
             except RuntimeError:  # gloo timeout/reset: a worker died during the send?
                 self._check_alive()
                 raise
