@@ -81,7 +81,7 @@ def gait_activations(run_dir: Path, bins: int = PHASE_BINS) -> pd.DataFrame | No
         m.load_state_dict(payload["modules"][k])
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
         td = env.rollout(int(cfg.env.max_episode_steps), ppo_imitation.eval_policy(modules))
-    task = env.base_env.task
+    task = getattr(env, "base_env", env).task
     act = td["action"].reshape(-1, td["action"].shape[-1]).numpy()
     t = np.arange(1, len(act) + 1)
     phase = (t * task.control_dt / task.period + task.phase0) % 1.0

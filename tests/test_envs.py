@@ -32,19 +32,19 @@ def test_check_env_specs_and_keys(name):
     td = env.rollout(5, break_when_any_done=False)
     nxt = td["next"]
     assert nxt["observation"].shape == (3, 5, TASK_DIMS[name])
-    groups = env.base_env.task.group_sizes
+    groups = env.task.group_sizes
     flat = torch.cat([nxt["obs", g] for g in groups], -1)
     assert torch.equal(flat, nxt["observation"])
-    w = env.base_env.reward_weights
+    w = env.reward_weights
     assert nxt["reward"].shape == (3, 5, 1)
     assert torch.allclose(nxt["reward"][..., 0], nxt["reward_terms"] @ w, atol=1e-5)
-    assert nxt["reward_terms"].shape[-1] == len(env.base_env.reward_term_names)
+    assert nxt["reward_terms"].shape[-1] == len(env.reward_term_names)
     assert nxt["episode_reward_terms"].shape == nxt["reward_terms"].shape
     assert torch.allclose(nxt["episode_reward_terms"][:, -1], nxt["reward_terms"].sum(1),
                           atol=1e-4)
     assert nxt["step_count"][:, -1, 0].tolist() == [5, 5, 5]
-    cfg = env.base_env.task_config
-    assert cfg["reward_terms"] == env.base_env.reward_term_names
+    cfg = env.task_config
+    assert cfg["reward_terms"] == env.reward_term_names
     assert torch.isfinite(nxt["observation"]).all()
 
 
@@ -55,20 +55,43 @@ def test_make_env_dispatch_and_training_config():
     assert env.batch_size == torch.Size([1])
 
 
+@pytest.mark.parametrize("name", ["stand", "walk"])
+def test_one_pass_step_and_maybe_reset_equals_torchrl_generic_path(name):
+    """The env's fused step + auto-reset gives, key for key, what TorchRL's generic
+    step / step_mdp / masked `_reset` gives, across falls and episode ends."""
+    from torchrl.envs import EnvBase
+
+    cfg = env_cfg(name, 4, max_episode_steps=40, init_noise=0.05)
+    fast, slow = make_loco_env(cfg, seed=3), make_loco_env(cfg, seed=3)
+    gen = torch.Generator().manual_seed(0)
+    td_f, td_s = fast.reset(), slow.reset()
+    resets = 0
+    for _ in range(125):
+        a = torch.rand(4, fast.action_spec.shape[-1], generator=gen)
+        td_f["action"], td_s["action"] = a, a.clone()
+        out_f, td_f = fast.step_and_maybe_reset(td_f)
+        out_s, td_s = EnvBase._step_and_maybe_reset(slow, td_s)
+        torch.testing.assert_close(out_f.to_dict(), out_s.to_dict())
+        torch.testing.assert_close(td_f.to_dict(), td_s.to_dict())
+        resets += int(out_f["next", "done"].sum())
+    assert resets >= 4  # the episode-length cap alone ends 4 episodes every 40 steps
+    assert td_f["episode_reward"].abs().sum() > 0
+
+
 def test_partial_reset_only_touches_masked_worlds():
     env = make_loco_env(env_cfg("stand", 3), seed=0)
     td = env.reset()
     for _ in range(4):
         td["action"] = torch.full((3, 22), 0.3)
         td = env.step(td)["next"]
-    q_before = env.base_env.sim.buf["qpos"].copy()
+    q_before = env.sim.buf["qpos"].copy()
     td["_reset"] = torch.tensor([[False], [True], [False]])
     out = env.reset(td)
-    q_after = env.base_env.sim.buf["qpos"]
+    q_after = env.sim.buf["qpos"]
     assert np.array_equal(q_after[[0, 2]], q_before[[0, 2]])
     assert not np.array_equal(q_after[1], q_before[1])
     assert out["step_count"][:, 0].tolist() == [4, 0, 4]
-    assert env.base_env.task.t.tolist() == [4, 0, 4]
+    assert env.task.t.tolist() == [4, 0, 4]
 
 
 def test_instability_truncates_that_world_and_never_leaks_nan():
@@ -223,7 +246,7 @@ def test_imu_terms_read_a_reference_from_the_config():
     td = env.reset()
     td["action"] = torch.zeros(2, 22)
     nxt = env.step(td)["next"]
-    names = env.base_env.reward_term_names
+    names = env.reward_term_names
     t = dict(zip(names, nxt["reward_terms"][0].tolist()))
     # standing upright, the pelvis IMU frame is the world frame: deviation = the reference
     assert t["imu_roll"] == pytest.approx(-0.1, abs=0.02)
@@ -304,7 +327,7 @@ def test_amputee_walk_specs_controls_and_observation(terrain):
     td["action"] = torch.cat([torch.zeros(2, 15), torch.tensor([[0.5, -0.5]] * 2)], 1)
     nxt = env.step(td)["next"]
     assert nxt["observation"].shape == (2, 88)
-    groups = env.base_env.task.group_sizes
+    groups = env.task.group_sizes
     assert groups == {"pelvis": 9, "grf": 6, "joint_pos": 8, "joint_vel": 8, "muscle": 45,
                       "actuators": 12}
     act = nxt["obs", "actuators"][0].reshape(2, 6)  # knee, ankle x (force, speed, ctrl, ...)

@@ -208,7 +208,7 @@ def test_pd_expert_matches_the_formula_on_a_set_state():
     cfg = make_cfg("+algo=ppo_imitation", "env.num_worlds=2", "env.observe_phase=true")
     env = make_env(cfg.env, seed=0)
     env.reset()
-    task, sim = env.base_env.task, env.base_env.sim
+    task, sim = env.task, env.sim
     idx, joints, q_adr, v_adr = motor_joints(task)
     assert joints == ["knee_angle_l", "ankle_angle_l"] and list(idx) == [15, 16]
     task.t[:] = [10, 40]

@@ -73,7 +73,7 @@ def mean_action(actor: nn.Module, td: TensorDict) -> torch.Tensor:
 def collect(env: EnvBase, actor: nn.Module, frames: int, kp: float, kd: float
             ) -> tuple[TensorDict, torch.Tensor]:
     """`frames` states (observation keys) with the expert's motor commands."""
-    base = env.base_env
+    base = getattr(env, "base_env", env)
     task, sim = base.task, base.sim
     idx = motor_joints(task)[0]
     obs, targets, n = [], [], 0
@@ -93,10 +93,10 @@ def collect(env: EnvBase, actor: nn.Module, frames: int, kp: float, kd: float
 def pretrain(cfg: DictConfig, env: EnvBase, actor: nn.Module) -> dict[str, float]:
     """Fit the actor's motor outputs to the PD expert; returns the MSE before and after."""
     bc = cfg.algo.bc
-    if "phase" not in getattr(env.base_env.task, "groups", {}):
+    if "phase" not in getattr(getattr(env, "base_env", env).task, "groups", {}):
         raise ValueError("algo.bc_pretrain=true needs the gait phase in the observation: set "
                          "env.observe_phase=true (the expert's targets depend on the phase).")
-    idx = torch.as_tensor(motor_joints(env.base_env.task)[0])
+    idx = torch.as_tensor(motor_joints(getattr(env, "base_env", env).task)[0])
     data, target = collect(env, actor, int(bc.frames), float(bc.kp), float(bc.kd))
     params = [p for p in actor.parameters() if p.requires_grad]
     opt = torch.optim.Adam(params, lr=float(bc.lr))

@@ -9,9 +9,11 @@ Output keys: ``observation`` (the concatenation of the groups), ``("obs", <group
 of it), ``reward`` [N, 1] = the weighted sum of the terms (so scalar recipes run
 unchanged), ``reward_terms`` [N, n_terms] (for vector-reward SAC; `reward_term_names` and
 `reward_weights` are attributes and in `task_config`), ``done``/``terminated``/``truncated``
-and ``("info", "unstable")``. A world whose physics became unstable (NaN, MuJoCo warning)
+and ``("info", "unstable")``, ``step_count`` and the episode sums ``episode_reward`` /
+``episode_reward_terms``. A world whose physics became unstable (NaN, MuJoCo warning)
 ends its episode as truncated with zero reward and finite (zeroed) observations;
-`unstable_count` counts them. Worlds reset individually through TorchRL's ``"_reset"`` mask.
+`unstable_count` counts them. Worlds reset individually through TorchRL's ``"_reset"`` mask,
+or, in `step_and_maybe_reset` (what collectors call), in the same pass as the step.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase, RewardSum, StepCounter, TransformedEnv
+from torchrl.envs import EnvBase
 
 from loco.envs.sim import BatchSim
 from loco.envs.tasks import TASKS, Task, load_task_body
@@ -56,6 +58,9 @@ class MujocoBatchEnv(EnvBase):
             obs=Composite({g: Unbounded((n, k), dtype=f32) for g, k in sizes.items()},
                           shape=(n,)),
             info=Composite(unstable=Categorical(2, (n, 1), dtype=torch.bool), shape=(n,)),
+            step_count=Unbounded((n, 1), dtype=torch.int64),
+            episode_reward=Unbounded((n, 1), dtype=f32),
+            episode_reward_terms=Unbounded((n, len(self.reward_term_names)), dtype=f32),
             shape=(n,),
         )
         low = torch.as_tensor(self.sim.ctrl_low, dtype=f32).expand(n, -1)
@@ -74,6 +79,8 @@ class MujocoBatchEnv(EnvBase):
             shape=(n,),
         )
         self._zero_action = np.zeros((n, len(low[0])))
+        self._ep_reward = torch.zeros(n, 1)
+        self._ep_terms = torch.zeros(n, len(self.reward_term_names))
         self._set_seed(seed)
 
     @property
@@ -93,13 +100,12 @@ class MujocoBatchEnv(EnvBase):
         np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return obs
 
-    def _pack(self, obs: torch.Tensor, unstable: np.ndarray) -> dict[str, Any]:
-        groups = {g: obs[:, sl] for g, sl in self._slices.items()}
-        return {
-            "observation": obs,
-            "obs": groups,
-            "info": {"unstable": torch.from_numpy(unstable.copy())[:, None]},
-        }
+    def _groups(self, obs: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {g: obs[:, sl] for g, sl in self._slices.items()}
+
+    def _td(self, out: dict[str, Any]) -> TensorDictBase:
+        # every value is built here with the spec's shape and dtype: skip the checks
+        return TensorDict._new_unsafe(out, batch_size=self.batch_size, device=self.device)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         mask = None
@@ -109,18 +115,30 @@ class MujocoBatchEnv(EnvBase):
             idx = np.arange(self.n_worlds)
         else:
             idx = np.flatnonzero(mask.reshape(self.n_worlds, -1).any(-1).numpy())
+        obs = self._reset_worlds(idx)
+        n = self.n_worlds
+        false = torch.zeros(n, 1, dtype=torch.bool)
+        return self._td({
+            "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
+            "done": false, "terminated": false.clone(), "truncated": false.clone(),
+            "step_count": torch.from_numpy(self.task.t.copy())[:, None],
+            "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
+        })
+
+    def _reset_worlds(self, idx: np.ndarray) -> torch.Tensor:
+        """Put worlds ``idx`` in their initial state; the observation of all worlds."""
         self.task.reset(self.sim, idx)
         s = self.task.state(self.sim, self._zero_action)
         self.task.commit(s, idx)
-        obs = self._observe(s)
-        n = self.n_worlds
-        false = torch.zeros(n, 1, dtype=torch.bool)
-        out = self._pack(obs, np.zeros(n, bool))
-        out.update(done=false, terminated=false.clone(), truncated=false.clone())
-        return TensorDict(out, batch_size=self.batch_size)
+        keep = torch.ones(self.n_worlds, 1)
+        keep[torch.from_numpy(idx)] = 0.0
+        self._ep_reward = self._ep_reward * keep
+        self._ep_terms = self._ep_terms * keep
+        return self._observe(s)
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action").detach().numpy()
+    def _advance(self, action: torch.Tensor) -> tuple[TensorDictBase, np.ndarray]:
+        """One control step of every world: the ``next`` tensordict and the done mask."""
+        action = action.detach().numpy()
         task = self.task
         unstable = self.sim.step(action)
         task.t += 1
@@ -134,12 +152,46 @@ class MujocoBatchEnv(EnvBase):
         terminated = task.terminated(s) & ~unstable
         truncated = (task.t >= task.episode_steps) | unstable
         task.commit(s)
-        out = self._pack(obs, unstable)
-        term_t = torch.from_numpy(terminated)[:, None]
-        trunc_t = torch.from_numpy(truncated)[:, None]
-        out.update(reward=reward, reward_terms=terms, terminated=term_t, truncated=trunc_t,
-                   done=term_t | trunc_t)
-        return TensorDict(out, batch_size=self.batch_size)
+        done = terminated | truncated
+        # new tensors each step (no in-place update): earlier outputs stay as they were
+        self._ep_reward = self._ep_reward + reward
+        self._ep_terms = self._ep_terms + terms
+        nxt = self._td({
+            "observation": obs, "obs": self._groups(obs),
+            "info": {"unstable": torch.from_numpy(unstable.copy())[:, None]},
+            "reward": reward, "reward_terms": terms,
+            "terminated": torch.from_numpy(terminated)[:, None],
+            "truncated": torch.from_numpy(truncated)[:, None],
+            "done": torch.from_numpy(done)[:, None],
+            "step_count": torch.from_numpy(task.t.copy())[:, None],
+            "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
+        })
+        return nxt, done
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return self._advance(tensordict.get("action"))[0]
+
+    def _step_and_maybe_reset(
+        self, tensordict: TensorDictBase
+    ) -> tuple[TensorDictBase, TensorDictBase]:
+        """`EnvBase.step_and_maybe_reset` in one pass: step, `step_mdp`, and the reset of the
+        done worlds written straight into the next root (TorchRL's generic path re-enters
+        `_reset` through a masked merge and re-checks every key: ~1 ms per step at N=64)."""
+        nxt, done = self._advance(tensordict.get("action"))
+        tensordict.set("next", nxt)
+        root = self._step_mdp(tensordict)
+        if done.any():
+            obs = self._reset_worlds(np.flatnonzero(done))
+            m = torch.from_numpy(done)[:, None]
+            obs = torch.where(m, obs, root.get("observation"))
+            false = torch.zeros(self.n_worlds, 1, dtype=torch.bool)
+            root.update({
+                "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
+                "done": false, "terminated": false.clone(), "truncated": false.clone(),
+                "step_count": torch.from_numpy(self.task.t.copy())[:, None],
+                "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
+            })
+        return tensordict, root
 
 
 def drop_groups(task: Task, names: list[str]) -> None:
@@ -172,18 +224,13 @@ def make_loco_env(
     cfg: DictConfig | Mapping[str, Any],
     seed: int | None = None,
     env_state: Mapping[str, Any] | None = None,
-) -> EnvBase:
-    """`MujocoBatchEnv` of ``cfg.num_worlds`` worlds with StepCounter and RewardSum.
+) -> MujocoBatchEnv:
+    """`MujocoBatchEnv` of ``cfg.num_worlds`` worlds.
 
-    `RewardSum` sums ``reward`` into ``episode_reward`` and ``reward_terms`` into
-    ``episode_reward_terms`` (the per-term episode sums). ``env_state`` is accepted for
-    the factory signature (these transforms carry no state).
+    The env counts steps (``step_count``) and sums ``reward`` into ``episode_reward`` and
+    ``reward_terms`` into ``episode_reward_terms`` (the per-term episode sums) itself, what
+    TorchRL's StepCounter and RewardSum would do, so that no transform stands between the
+    collector and the env's one-pass `step_and_maybe_reset`. ``env_state`` is accepted for
+    the factory signature (the env carries no transform state).
     """
-    cfg = _plain(cfg)
-    base = MujocoBatchEnv(build_task(cfg), seed=seed)
-    env = TransformedEnv(base, StepCounter())
-    env.append_transform(RewardSum(in_keys=["reward", "reward_terms"],
-                                   out_keys=["episode_reward", "episode_reward_terms"]))
-    if env_state:
-        env.transform.load_state_dict(dict(env_state))
-    return env
+    return MujocoBatchEnv(build_task(_plain(cfg)), seed=seed)
