@@ -78,6 +78,27 @@ def test_one_pass_step_and_maybe_reset_equals_torchrl_generic_path(name):
     assert td_f["episode_reward"].abs().sum() > 0
 
 
+def test_ou_policy_collector_keeps_the_plain_env_and_is_init_marks_first_steps():
+    """OU exploration needs ``is_init``; the env provides it, so the collector wraps no
+    InitTracker around the env (which would bypass the one-pass step)."""
+    from tensordict.nn import TensorDictModule, TensorDictSequential
+    from torchrl.collectors import Collector
+    from torchrl.modules import OrnsteinUhlenbeckProcessModule
+
+    fn = lambda: make_loco_env(env_cfg("stand", 2, max_episode_steps=20), seed=0)  # noqa: E731
+    env = fn()
+    actor = TensorDictModule(torch.nn.Linear(env.observation_spec["observation"].shape[-1],
+                                             22), ["observation"], ["action"])
+    policy = TensorDictSequential(actor, OrnsteinUhlenbeckProcessModule(env.action_spec))
+    coll = Collector(fn, policy, frames_per_batch=100, total_frames=100,
+                     auto_register_policy_transforms=True)
+    assert type(coll.env) is MujocoBatchEnv
+    batch = next(iter(coll))
+    coll.shutdown()
+    assert torch.equal(batch["is_init"], batch["step_count"] == 0)
+    assert batch["is_init"].sum() >= 4  # 2 worlds x (start + at least one reset) in 50 steps
+
+
 def test_partial_reset_only_touches_masked_worlds():
     env = make_loco_env(env_cfg("stand", 3), seed=0)
     td = env.reset()

@@ -268,3 +268,46 @@ def test_actor_writes_the_log_prob_of_its_action(dist, squash):
     assert bool(((td["action"] >= LOW) & (td["action"] <= HIGH)).all())
     lp = actor.get_dist(td).log_prob(td["action"])
     assert torch.allclose(td["action_log_prob"], lp, atol=1e-4)
+
+
+# ---- reference state initialisation ---------------------------------------------------------
+def _amputee(n: int, **kw):
+    from loco.envs.gym_task import load_env_config
+    from loco.envs.mujoco_batch import make_loco_env
+
+    return make_loco_env(load_env_config("amputee_walk", num_worlds=n, observe_phase=True,
+                                         **kw), seed=2)
+
+
+def test_reference_init_starts_mid_gait_on_the_ground_at_the_drawn_phase():
+    env = _amputee(6, reference_init=1.0, reference_init_speed=1.3)
+    td = env.reset()
+    task, q, v = env.task, env.sim.buf["qpos"], env.sim.buf["qvel"]
+    assert len(set(np.round(task.phase_off, 6))) == 6  # a phase drawn per world
+    pos, vel = (np.asarray(a) for a in task.gait.at_phase(task.phase_off))
+    np.testing.assert_allclose(q[:, task.init_q], pos[:, task.init_cols], atol=1e-12)
+    np.testing.assert_allclose(v[:, task.init_v], vel[:, task.init_cols], atol=1e-12)
+    np.testing.assert_allclose(v[:, task.l2m.root_v[0]], 1.3)
+    keyframe = _amputee(1).task
+    ground = keyframe._lowest(keyframe.initial_state(np.array([0]))[0][0])
+    for i in range(6):  # the keyframe's ground clearance, whatever the leg angles
+        assert task._lowest(q[i]) == pytest.approx(ground, abs=1e-9)
+    sc = td["obs", "phase"].numpy()
+    np.testing.assert_allclose(sc, np.stack([np.sin(2 * np.pi * task.phase_off),
+                                             np.cos(2 * np.pi * task.phase_off)], 1), atol=1e-6)
+    # the imitation target runs from that phase: on the first step the pose error is that of
+    # one control step of motion, well below the keyframe start's
+    td["action"] = torch.zeros(6, 17)
+    start = env.step(td)["next", "reward_terms"][:, 0]
+    td0 = (plain := _amputee(6)).reset()
+    td0["action"] = torch.zeros(6, 17)
+    standing = plain.step(td0)["next", "reward_terms"][:, 0]
+    assert start.mean() > standing.mean() + 0.5
+
+
+def test_reference_init_zero_is_the_standing_start_and_bad_values_are_refused():
+    env = _amputee(3)
+    env.reset()
+    assert not env.task.phase_off.any()
+    with pytest.raises(ValueError, match="reference_init"):
+        _amputee(1, reference_init=1.5)

@@ -12,6 +12,9 @@ control_dt: 0.01            # s per action
 max_episode_steps: 1000
 fall_height: 0.6            # m, pelvis height that ends the episode ("alive", Eq. 3.2)
 init_noise: 0.0
+reference_init: 0.0         # probability that a reset starts mid-gait at a random reference phase
+                            # (DeepMimic's reference state initialisation; 0 = paper 002: standing)
+reference_init_speed: 1.2   # m/s forward pelvis velocity of such a start (assumed walking speed)
 observe_phase: false        # true: add a `phase` group (sin, cos of the gait phase); not in
                             # paper 002's Table 3.1, needed by algo.bc_pretrain
 gait_reference: null        # path for loco.data.reference.load_gait_reference (null: its default)

@@ -9,7 +9,8 @@ Output keys: ``observation`` (the concatenation of the groups), ``("obs", <group
 of it), ``reward`` [N, 1] = the weighted sum of the terms (so scalar recipes run
 unchanged), ``reward_terms`` [N, n_terms] (for vector-reward SAC; `reward_term_names` and
 `reward_weights` are attributes and in `task_config`), ``done``/``terminated``/``truncated``
-and ``("info", "unstable")``, ``step_count`` and the episode sums ``episode_reward`` /
+and ``("info", "unstable")``, ``step_count``, ``is_init`` (True on an episode's first step,
+what TorchRL's InitTracker gives OU exploration) and the episode sums ``episode_reward`` /
 ``episode_reward_terms``. A world whose physics became unstable (NaN, MuJoCo warning)
 ends its episode as truncated with zero reward and finite (zeroed) observations;
 `unstable_count` counts them. Worlds reset individually through TorchRL's ``"_reset"`` mask,
@@ -59,6 +60,7 @@ class MujocoBatchEnv(EnvBase):
                           shape=(n,)),
             info=Composite(unstable=Categorical(2, (n, 1), dtype=torch.bool), shape=(n,)),
             step_count=Unbounded((n, 1), dtype=torch.int64),
+            is_init=Categorical(2, (n, 1), dtype=torch.bool),
             episode_reward=Unbounded((n, 1), dtype=f32),
             episode_reward_terms=Unbounded((n, len(self.reward_term_names)), dtype=f32),
             shape=(n,),
@@ -122,6 +124,7 @@ class MujocoBatchEnv(EnvBase):
             "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
             "done": false, "terminated": false.clone(), "truncated": false.clone(),
             "step_count": torch.from_numpy(self.task.t.copy())[:, None],
+            "is_init": torch.ones(n, 1, dtype=torch.bool),
             "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
         })
 
@@ -164,6 +167,7 @@ class MujocoBatchEnv(EnvBase):
             "truncated": torch.from_numpy(truncated)[:, None],
             "done": torch.from_numpy(done)[:, None],
             "step_count": torch.from_numpy(task.t.copy())[:, None],
+            "is_init": torch.zeros(self.n_worlds, 1, dtype=torch.bool),
             "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
         })
         return nxt, done
@@ -188,7 +192,7 @@ class MujocoBatchEnv(EnvBase):
             root.update({
                 "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
                 "done": false, "terminated": false.clone(), "truncated": false.clone(),
-                "step_count": torch.from_numpy(self.task.t.copy())[:, None],
+                "step_count": torch.from_numpy(self.task.t.copy())[:, None], "is_init": m.clone(),
                 "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
             })
         return tensordict, root
@@ -227,10 +231,11 @@ def make_loco_env(
 ) -> MujocoBatchEnv:
     """`MujocoBatchEnv` of ``cfg.num_worlds`` worlds.
 
-    The env counts steps (``step_count``) and sums ``reward`` into ``episode_reward`` and
-    ``reward_terms`` into ``episode_reward_terms`` (the per-term episode sums) itself, what
-    TorchRL's StepCounter and RewardSum would do, so that no transform stands between the
-    collector and the env's one-pass `step_and_maybe_reset`. ``env_state`` is accepted for
-    the factory signature (the env carries no transform state).
+    The env counts steps (``step_count``), marks first steps (``is_init``) and sums
+    ``reward`` into ``episode_reward`` and ``reward_terms`` into ``episode_reward_terms``
+    (the per-term episode sums) itself - what TorchRL's StepCounter, InitTracker and
+    RewardSum would do - so that no transform stands between the collector and the env's
+    one-pass `step_and_maybe_reset` (OU exploration then needs no InitTracker either).
+    ``env_state`` is accepted for the factory signature (the env has no transform state).
     """
     return MujocoBatchEnv(build_task(_plain(cfg)), seed=seed)

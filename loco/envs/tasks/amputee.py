@@ -8,6 +8,14 @@ Controls (17): 15 muscle excitations in [0, 1] and the prosthetic knee and ankle
 ``actuators`` 12 (per motor: force, speed, control, activation, power = force x speed,
 stress = force / peak force). Flat or uneven terrain (``terrain``).
 
+Reference state initialisation (``reference_init``, the probability per reset; 0 = paper
+002, which starts every episode standing): a reset world starts at a uniformly drawn phase of
+the reference cycle, its joints (those of the reference the body has) at the reference
+angles and velocities, the pelvis moving forward at ``reference_init_speed`` and lifted or
+lowered so that its lowest point keeps the keyframe's ground clearance; its imitation
+target then runs from that phase. This is DeepMimic's remedy (Peng et al. 2018) for the
+failure paper 002 reports: from standing alone the policy never visits mid-gait states.
+
 With ``observe_phase`` a ``phase`` group (sin, cos of 2 pi x the gait phase) is added: not
 in Table 3.1, but a phase-indexed target is only a function of what the policy sees with it
 (the behaviour-cloning prior of `loco.algos.bc_prior` needs it).
@@ -26,6 +34,7 @@ from collections.abc import Mapping
 from types import SimpleNamespace
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from loco.envs.body import BodySpec
@@ -92,6 +101,18 @@ class AmputeeWalkTask(Task):
         gain, gear = m.actuator_gainprm[self.mot, 0], m.actuator_gear[self.mot, 0]
         self.mot_peak = np.abs(gain * gear)
         self.prev_x = np.zeros(n)
+        self.phase_off = np.zeros(n)  # per-world start phase (reference initialisation)
+        self.ref_init = float(cfg.get("reference_init", 0.0) or 0.0)
+        if not 0.0 <= self.ref_init <= 1.0:
+            raise ValueError(f"env.reference_init={self.ref_init} is a probability in [0, 1]")
+        self.ref_speed = float(cfg.get("reference_init_speed", 1.2))
+        init = [j for j in self.gait.names if j in body.joints]
+        self.init_cols = np.array([self.gait.names.index(j) for j in init], int)
+        self.init_q = np.array([m.joint(j).qposadr[0] for j in init], int)
+        self.init_v = np.array([m.joint(j).dofadr[0] for j in init], int)
+        self._scratch = mujoco.MjData(m)
+        self._body_geoms = np.flatnonzero((m.geom_bodyid != 0)
+                                          & ((m.geom_contype | m.geom_conaffinity) != 0))
         nm = len(self.mus)
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
@@ -103,6 +124,34 @@ class AmputeeWalkTask(Task):
         }
         if cfg.get("observe_phase", False):  # not in Table 3.1: for the BC prior
             self.groups["phase"] = (2, lambda s: s.phase_sc)
+
+    def _lowest(self, qpos: np.ndarray) -> float:
+        """Height of the body's lowest collision point (bounding spheres) at ``qpos``."""
+        d = self._scratch
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, d)
+        g = self._body_geoms
+        return float((d.geom_xpos[g, 2] - self.model.geom_rbound[g]).min())
+
+    def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        qpos, qvel, act = super().initial_state(idx)
+        self.phase_off[idx] = 0.0
+        if self.ref_init <= 0.0:
+            return qpos, qvel, act
+        rows = np.flatnonzero(self.rng.random(len(idx)) < self.ref_init)
+        if len(rows):
+            phase = self.rng.random(len(rows))
+            pos, vel = (np.asarray(a) for a in self.gait.at_phase(phase))
+            ty = self.l2m.root_q[1]
+            vx = self.l2m.root_v[0]
+            for r, i in enumerate(rows):
+                clearance = self._lowest(qpos[i])
+                qpos[i, self.init_q] = pos[r, self.init_cols]
+                qvel[i, self.init_v] = vel[r, self.init_cols]
+                qvel[i, vx] = self.ref_speed
+                qpos[i, ty] += clearance - self._lowest(qpos[i])
+            self.phase_off[np.asarray(idx)[rows]] = phase
+        return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
         super().reset(sim, idx)
@@ -118,7 +167,7 @@ class AmputeeWalkTask(Task):
         ctrl = np.clip(action[:, self.mot], sim.ctrl_low[self.mot], sim.ctrl_high[self.mot])
         acts = np.stack([force, speed, ctrl, b["act"][:, self.mot_act], force * speed,
                          force / self.mot_peak], 2).reshape(self.n, -1)
-        phase = (self.t * self.control_dt / self.period + self.phase0) % 1.0
+        phase = (self.t * self.control_dt / self.period + self.phase0 + self.phase_off) % 1.0
         q_ref, qd_ref = self.gait.at_phase(phase)
         x = q["root_q"][:, 0]
         return SimpleNamespace(
