@@ -6,9 +6,10 @@
    (`learner_throughput.py`; `--compile` adds torch.compile);
 3. end to end: env frames/s and updates/s of each recipe at its defaults, from the
    metrics.csv of a short `python -m loco.train` run;
-4. (full run only) time-to-threshold: sac on Hopper-v5 to an evaluation return of 1000, and
-   ddpg_coord on Stand to 2 s mean standing time (read from the run folder of
-   `benchmarks/ddpg_coord_stand.py`, which is hours long and not started from here).
+4. (full run only) time-to-threshold: sac on Hopper-v5 to an evaluation return of 1000
+   (trained here, 60k frames, or read from ``--hopper-run``), and ddpg_coord on Stand to 2 s
+   mean standing time (read from the run folder of `benchmarks/ddpg_coord_stand.py`, hours
+   long and not started from here, or from its committed milestone table).
 
     python benchmarks/run_all.py --quick     # < 5 min on 2 cores
     python benchmarks/run_all.py             # full: longer measurements + Hopper time-to-threshold
@@ -90,11 +91,31 @@ def time_to_threshold(eval_csv: Path, column: str, threshold: float) -> dict | N
     return {"reached": True, "frames": frames, "wall_s": round(wall)}
 
 
+def milestone_threshold(csv: Path, seconds: float) -> dict | None:
+    """First milestone whose mean standing time over its test episodes is >= `seconds`."""
+    if not csv.is_file():
+        return None
+    ms = pd.read_csv(csv)
+    hit = ms[ms.mean_seconds >= seconds]
+    if hit.empty:
+        return {"reached": False, "frames": int(ms.frames.iloc[-1]),
+                "best_s": float(ms.mean_seconds.max())}
+    return {"reached": True, "frames": int(hit.frames.iloc[0]),
+            "milestone": str(hit.milestone.iloc[0])}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--compile", action="store_true", help="learner: also torch.compile")
     ap.add_argument("--tasks", nargs="*", default=["walk", "stand", "amputee_walk"])
+    ap.add_argument("--hopper-run", type=Path, default=None,
+                    help="full run: read the sac Hopper-v5 time-to-threshold from this run "
+                    "folder (made by the same command) instead of training one here")
+    ap.add_argument("--ddpg-run", type=Path,
+                    default=ROOT / "runs" / "ddpg_coord_stand_long" / "seed0",
+                    help="run folder of benchmarks/ddpg_coord_stand.py (its eval.csv); when "
+                    "absent, the committed milestone table of that run is read")
     args = ap.parse_args()
     torch.set_num_threads(1)
     start = time.perf_counter()
@@ -142,17 +163,21 @@ def main() -> None:
 
     if not args.quick:
         lines += ["", "## 4. Time to threshold", ""]
-        hop = Path(tempfile.mkdtemp(prefix="loco_ttt_")) / "run"
-        subprocess.run([sys.executable, "-m", "loco.train", "+algo=sac", "env=gym",
-                        "env.id=Hopper-v5", "total_frames=60000", "eval_every=5000",
-                        "progress=false", f"hydra.run.dir={hop}"], cwd=ROOT, check=False)
-        for label, csv, col, thr in [
-            ("sac Hopper-v5, eval return >= 1000", hop / "eval.csv", "eval_return", 1000.0),
-            ("ddpg_coord Stand, mean eval length >= 200 steps (2 s)",
-             ROOT / "runs" / "ddpg_coord_stand_long" / "seed0" / "eval.csv", "eval_length", 200.0),
-        ]:
-            t = time_to_threshold(csv, col, thr)
-            lines.append(f"- {label}: " + ("no run folder" if t is None else str(t)))
+        hop = args.hopper_run
+        if hop is None:
+            hop = Path(tempfile.mkdtemp(prefix="loco_ttt_")) / "run"
+            subprocess.run([sys.executable, "-m", "loco.train", "+algo=sac", "env=gym",
+                            "env.id=Hopper-v5", "total_frames=60000", "eval_every=5000",
+                            "progress=false", f"hydra.run.dir={hop}"], cwd=ROOT, check=False)
+        t = time_to_threshold(hop / "eval.csv", "eval_return", 1000.0)
+        lines.append("- sac Hopper-v5, eval return >= 1000 (5 deterministic episodes): "
+                     + ("no run folder" if t is None else str(t)))
+        t = time_to_threshold(args.ddpg_run / "eval.csv", "eval_length", 200.0)
+        label = "- ddpg_coord Stand, mean eval length >= 200 steps (2 s): "
+        if t is None:
+            t = milestone_threshold(RESULTS / "ddpg_coord_stand_long_milestones.csv", 2.0)
+            label += "(committed milestone table, 35 episodes per milestone) "
+        lines.append(label + ("no run folder" if t is None else str(t)))
 
     lines += ["", f"Duration: {time.perf_counter() - start:.0f} s."]
     RESULTS.mkdir(parents=True, exist_ok=True)
