@@ -84,13 +84,57 @@ def gait_activations(run_dir: Path, bins: int = PHASE_BINS) -> pd.DataFrame | No
     task = getattr(env, "base_env", env).task
     act = td["action"].reshape(-1, td["action"].shape[-1]).numpy()
     t = np.arange(1, len(act) + 1)
-    phase = (t * task.control_dt / task.period + task.phase0) % 1.0
+    start = float(getattr(task, "phase_off", np.zeros(1))[0])  # reference-initialised start
+    phase = (t * task.control_dt / task.period + task.phase0 + start) % 1.0
     names = list(task.body.muscles) + list(task.body.motors)
     df = pd.DataFrame(act, columns=names)
     df["phase_bin"] = np.minimum((phase * bins).astype(int), bins - 1)
     out = df.groupby("phase_bin").mean()
     out.insert(0, "steps", df.groupby("phase_bin").size())
     out.attrs["episode_steps"] = len(act)
+    return out
+
+
+def start_comparison(run_dir: Path, worlds: int = 16) -> dict[str, dict[str, float]] | None:
+    """Deterministic first episodes of ``worlds`` worlds from the last checkpoint, started
+    standing (``reference_init=0``, paper 002) and mid-gait (``reference_init=1``): mean steps
+    before falling and mean imitation_pos per step (6 joints: at most 6)."""
+    from omegaconf import OmegaConf
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from loco.algos import ppo_imitation
+    from loco.envs import make_env
+    from loco.loop import checkpoint as ckpt
+
+    path = run_dir / "checkpoints" / "last.pt"
+    if not path.is_file():
+        return None
+    payload = ckpt.load_file(path)
+    cfg = OmegaConf.create(payload["config"])
+    out = {}
+    for label, init in (("standing", 0.0), ("mid-gait", 1.0)):
+        cfg.env.num_worlds, cfg.env.reference_init = worlds, init
+        env = make_env(cfg.env, seed=777)
+        modules = ppo_imitation.build(cfg, env)
+        for k, m in modules.items():
+            m.load_state_dict(payload["modules"][k])
+        policy = ppo_imitation.eval_policy(modules)
+        names = getattr(env, "base_env", env).reward_term_names
+        col = names.index("imitation_pos")
+        length, imit = np.zeros(worlds), np.zeros(worlds)
+        alive = np.ones(worlds, bool)
+        td = env.reset()
+        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+            for _ in range(int(cfg.env.max_episode_steps)):
+                td, nxt = env.step_and_maybe_reset(policy(td))
+                imit += np.where(alive, td["next", "reward_terms"][:, col].numpy(), 0.0)
+                length += alive
+                alive &= ~td["next", "done"][:, 0].numpy()
+                td = nxt
+                if not alive.any():
+                    break
+        out[label] = {"steps": float(length.mean()), "steps_max": float(length.max()),
+                      "imitation_pos_per_step": float((imit / np.maximum(length, 1)).mean())}
     return out
 
 
@@ -176,6 +220,20 @@ def summarise(workdir: Path, runs: list[tuple[str, str, int]], final: bool = Fal
                 lines.append(f"| {b} | " + " | ".join(
                     f"{int(r[c])}" if c == "steps" else f"{r[c]:.2f}" for c in cols) + " |")
             lines.append("")
+        lines += ["Deterministic first episodes of 16 worlds from the last checkpoint, started "
+                  "standing (paper 002) and mid-gait (reference state initialisation):", "",
+                  "| run | start | mean steps before falling | longest | imitation_pos per "
+                  "step (max 6) |", "|---|---|---|---|---|"]
+        for terrain, dist, seed in runs:
+            try:
+                comp = start_comparison(workdir / f"{terrain}_{dist}_seed{seed}")
+            except Exception as e:
+                lines.append(f"| {terrain} / {dist} | failed: {e!r} | | | |")
+                continue
+            for label, r in (comp or {}).items():
+                lines.append(f"| {terrain} / {dist} / seed {seed} | {label} | {r['steps']:.1f} "
+                             f"| {r['steps_max']:.0f} | {r['imitation_pos_per_step']:.2f} |")
+        lines.append("")
     (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     if final:
         print("\n".join(lines))

@@ -34,6 +34,8 @@ def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subpro
            "env.difficulty=1", "env.obs_exclude=[v_tgt]", f"seed={seed}",
            "total_frames=100000000", "eval_every=0",
            "checkpoint_every=20000", "progress=false", f"hydra.run.dir={run_dir}", *extra]
+    if (run_dir / "checkpoints" / "last.pt").is_file():  # a later call continues the run
+        cmd.append(f"resume={run_dir}")
     return start(cmd, ROOT, workdir / f"{condition}_seed{seed}.log")
 
 
