@@ -118,15 +118,17 @@ class MujocoBatchEnv(EnvBase):
         else:
             idx = np.flatnonzero(mask.reshape(self.n_worlds, -1).any(-1).numpy())
         obs = self._reset_worlds(idx)
-        n = self.n_worlds
-        false = torch.zeros(n, 1, dtype=torch.bool)
-        return self._td({
+        return self._td(self._after_reset(obs, torch.ones(self.n_worlds, 1, dtype=torch.bool)))
+
+    def _after_reset(self, obs: torch.Tensor, is_init: torch.Tensor) -> dict[str, Any]:
+        """The root entries of a (partly) reset batch: no world is done after a reset."""
+        false = torch.zeros(self.n_worlds, 1, dtype=torch.bool)
+        return {
             "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
             "done": false, "terminated": false.clone(), "truncated": false.clone(),
-            "step_count": torch.from_numpy(self.task.t.copy())[:, None],
-            "is_init": torch.ones(n, 1, dtype=torch.bool),
+            "step_count": torch.from_numpy(self.task.t.copy())[:, None], "is_init": is_init,
             "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
-        })
+        }
 
     def _reset_worlds(self, idx: np.ndarray) -> torch.Tensor:
         """Put worlds ``idx`` in their initial state; the observation of all worlds."""
@@ -180,7 +182,7 @@ class MujocoBatchEnv(EnvBase):
     ) -> tuple[TensorDictBase, TensorDictBase]:
         """`EnvBase.step_and_maybe_reset` in one pass: step, `step_mdp`, and the reset of the
         done worlds written straight into the next root (TorchRL's generic path re-enters
-        `_reset` through a masked merge and re-checks every key: ~1 ms per step at N=64)."""
+        `_reset` through a masked merge and re-checks every key; benchmarks/RESULTS.md)."""
         nxt, done = self._advance(tensordict.get("action"))
         tensordict.set("next", nxt)
         root = self._step_mdp(tensordict)
@@ -188,13 +190,7 @@ class MujocoBatchEnv(EnvBase):
             obs = self._reset_worlds(np.flatnonzero(done))
             m = torch.from_numpy(done)[:, None]
             obs = torch.where(m, obs, root.get("observation"))
-            false = torch.zeros(self.n_worlds, 1, dtype=torch.bool)
-            root.update({
-                "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
-                "done": false, "terminated": false.clone(), "truncated": false.clone(),
-                "step_count": torch.from_numpy(self.task.t.copy())[:, None], "is_init": m.clone(),
-                "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
-            })
+            root.update(self._after_reset(obs, m.clone()))
         return tensordict, root
 
 
