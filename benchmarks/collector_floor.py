@@ -6,8 +6,9 @@ Python loop of `mj_step` over 64 worlds takes alone, and the *TorchRL floor*: a 
 `Collector` with a random policy over a `MujocoBatchEnv` whose step does no physics and no
 task work (it returns a cached next tensordict, with one world reset every third step as a
 random policy's falls do), so what remains is TorchRL's collector loop, the policy call,
-`step_mdp`, the partial-reset merge and the batch stacking. If the floor plus the physics
-exceeds the 85 % budget, no task code, however fast, meets the bar at N=64.
+`step_mdp`, the env's own write of the reset worlds into the root and the batch stacking.
+If the floor plus the physics exceeds the 85 % budget, no task code, however fast, meets
+the bar at N=64.
 
     python benchmarks/collector_floor.py [--tasks walk stand amputee_walk] [--seconds 3]
 
@@ -77,7 +78,8 @@ def torchrl_floor(task: str, seconds: float) -> float:
 
 def physics_loop(task: str, seconds: float) -> float:
     """Seconds per control step of the plain Python loop of `mj_step` over 64 worlds
-    (random excitations, a fallen world reset from the keyframe), nothing gathered."""
+    (random excitations; a world that fell or reached the episode length restarts from the
+    keyframe, as in `env_throughput.raw_physics`), nothing gathered."""
     import mujoco
 
     t = build_task(load_env_config(task), n=1)
@@ -87,6 +89,7 @@ def physics_loop(task: str, seconds: float) -> float:
     datas = [mujoco.MjData(m) for _ in range(N)]
     for d in datas:
         mujoco.mj_resetDataKeyframe(m, d, key)
+    t_ep = np.zeros(N, int)
     rng = np.random.default_rng(0)
     ctrl = rng.uniform(m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1], (64, N, m.nu))
     steps, start = 0, time.perf_counter()
@@ -95,8 +98,10 @@ def physics_loop(task: str, seconds: float) -> float:
         for i, d in enumerate(datas):
             d.ctrl[:] = c[i]
             mujoco.mj_step(m, d, k)
-            if d.qpos[hq] < t.fall_height:
+            t_ep[i] += 1
+            if d.qpos[hq] < t.fall_height or t_ep[i] >= t.episode_steps:
                 mujoco.mj_resetDataKeyframe(m, d, key)
+                t_ep[i] = 0
         steps += 1
     return (time.perf_counter() - start) / steps
 

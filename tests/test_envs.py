@@ -65,16 +65,22 @@ def test_one_pass_step_and_maybe_reset_equals_torchrl_generic_path(name):
     fast, slow = make_loco_env(cfg, seed=3), make_loco_env(cfg, seed=3)
     gen = torch.Generator().manual_seed(0)
     td_f, td_s = fast.reset(), slow.reset()
-    resets = 0
+    for env in (fast, slow):  # episodes end at different steps: partial resets
+        env.task.t[:] = [0, 5, 11, 23]
+    resets, partial = 0, 0
     for _ in range(125):
         a = torch.rand(4, fast.action_spec.shape[-1], generator=gen)
         td_f["action"], td_s["action"] = a, a.clone()
         out_f, td_f = fast.step_and_maybe_reset(td_f)
         out_s, td_s = EnvBase._step_and_maybe_reset(slow, td_s)
         torch.testing.assert_close(out_f.to_dict(), out_s.to_dict())
-        torch.testing.assert_close(td_f.to_dict(), td_s.to_dict())
-        resets += int(out_f["next", "done"].sum())
-    assert resets >= 4  # the episode-length cap alone ends 4 episodes every 40 steps
+        # the root's last action is not reset (TorchRL zeroes it; the policy overwrites it)
+        torch.testing.assert_close(td_f.exclude("action").to_dict(),
+                                   td_s.exclude("action").to_dict())
+        done = int(out_f["next", "done"].sum())
+        resets += done
+        partial += 0 < done < 4
+    assert resets >= 8 and partial >= 8  # the cap alone ends an episode every 10 steps
     assert td_f["episode_reward"].abs().sum() > 0
 
 

@@ -279,12 +279,18 @@ def _amputee(n: int, **kw):
                                          **kw), seed=2)
 
 
-def test_reference_init_starts_mid_gait_on_the_ground_at_the_drawn_phase():
-    env = _amputee(6, reference_init=1.0, reference_init_speed=1.3)
+@pytest.mark.parametrize("phase0", [0.0, 0.3])
+def test_reference_init_starts_mid_gait_on_the_ground_at_the_drawn_phase(phase0):
+    env = _amputee(6, reference_init=1.0, reference_init_speed=1.3,
+                   imitation={"joints": ["hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+                                         "hip_flexion_l", "knee_angle_l", "ankle_angle_l"],
+                              "phase0": phase0})
     td = env.reset()
     task, q, v = env.task, env.sim.buf["qpos"], env.sim.buf["qvel"]
     assert len(set(np.round(task.phase_off, 6))) == 6  # a phase drawn per world
-    pos, vel = (np.asarray(a) for a in task.gait.at_phase(task.phase_off))
+    start = task.phase_at(np.zeros(6))  # = (phase0 + drawn phase) % 1: pose, target, obs agree
+    np.testing.assert_allclose(start, (phase0 + task.phase_off) % 1.0)
+    pos, vel = (np.asarray(a) for a in task.gait.at_phase(start))
     np.testing.assert_allclose(q[:, task.init_q], pos[:, task.init_cols], atol=1e-12)
     np.testing.assert_allclose(v[:, task.init_v], vel[:, task.init_cols], atol=1e-12)
     np.testing.assert_allclose(v[:, task.l2m.root_v[0]], 1.3)
@@ -293,8 +299,8 @@ def test_reference_init_starts_mid_gait_on_the_ground_at_the_drawn_phase():
     for i in range(6):  # the keyframe's ground clearance, whatever the leg angles
         assert task._lowest(q[i]) == pytest.approx(ground, abs=1e-9)
     sc = td["obs", "phase"].numpy()
-    np.testing.assert_allclose(sc, np.stack([np.sin(2 * np.pi * task.phase_off),
-                                             np.cos(2 * np.pi * task.phase_off)], 1), atol=1e-6)
+    np.testing.assert_allclose(sc, np.stack([np.sin(2 * np.pi * start),
+                                             np.cos(2 * np.pi * start)], 1), atol=1e-6)
     # the imitation target runs from that phase: on the first step the pose error is that of
     # one control step of motion, well below the keyframe start's
     td["action"] = torch.zeros(6, 17)

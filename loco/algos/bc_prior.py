@@ -54,7 +54,7 @@ def pd_expert(task, sim, kp: float, kd: float) -> np.ndarray:
     if missing:
         raise KeyError(f"the reference gait has no {missing} (it has {task.gait.names})")
     cols = [task.gait.names.index(j) for j in joints]
-    phase = ((task.t + 1) * task.control_dt / task.period + task.phase0) % 1.0
+    phase = task.phase_at(task.t + 1)  # the target of the step this command acts in
     q_ref, qd_ref = task.gait.at_phase(phase)
     q_ref, qd_ref = np.asarray(q_ref)[:, cols], np.asarray(qd_ref)[:, cols]
     q, qd = sim.buf["qpos"][:, q_adr], sim.buf["qvel"][:, v_adr]

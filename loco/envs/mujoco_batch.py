@@ -124,7 +124,7 @@ class MujocoBatchEnv(EnvBase):
         """The root entries of a (partly) reset batch: no world is done after a reset."""
         false = torch.zeros(self.n_worlds, 1, dtype=torch.bool)
         return {
-            "observation": obs, "obs": self._groups(obs), "info": {"unstable": false},
+            "observation": obs, "obs": self._groups(obs), "info": {"unstable": false.clone()},
             "done": false, "terminated": false.clone(), "truncated": false.clone(),
             "step_count": torch.from_numpy(self.task.t.copy())[:, None], "is_init": is_init,
             "episode_reward": self._ep_reward, "episode_reward_terms": self._ep_terms,
@@ -182,7 +182,12 @@ class MujocoBatchEnv(EnvBase):
     ) -> tuple[TensorDictBase, TensorDictBase]:
         """`EnvBase.step_and_maybe_reset` in one pass: step, `step_mdp`, and the reset of the
         done worlds written straight into the next root (TorchRL's generic path re-enters
-        `_reset` through a masked merge and re-checks every key; benchmarks/RESULTS.md)."""
+        `_reset` through a masked merge and re-checks every key; benchmarks/RESULTS.md).
+        Unlike that path it leaves the root's other entries (the last ``action``, a policy's
+        recurrent or noise state) as they were for reset worlds: policies overwrite the
+        action, and recurrent or OU state restarts from ``is_init``."""
+        if tensordict.device != self.device or self._post_step_mdp_hooks is not None:
+            return super()._step_and_maybe_reset(tensordict)  # what the fast path skips
         nxt, done = self._advance(tensordict.get("action"))
         tensordict.set("next", nxt)
         root = self._step_mdp(tensordict)

@@ -125,6 +125,11 @@ class AmputeeWalkTask(Task):
         if cfg.get("observe_phase", False):  # not in Table 3.1: for the BC prior
             self.groups["phase"] = (2, lambda s: s.phase_sc)
 
+    def phase_at(self, steps: np.ndarray) -> np.ndarray:
+        """Each world's gait phase after ``steps`` control steps of its episode (Eq. 3.3's
+        reference index): ``phase0`` plus the world's reference-initialised start."""
+        return (steps * self.control_dt / self.period + self.phase0 + self.phase_off) % 1.0
+
     def _lowest(self, qpos: np.ndarray) -> float:
         """Height of the body's lowest collision point (bounding spheres) at ``qpos``."""
         d = self._scratch
@@ -141,7 +146,7 @@ class AmputeeWalkTask(Task):
         rows = np.flatnonzero(self.rng.random(len(idx)) < self.ref_init)
         if len(rows):
             phase = self.rng.random(len(rows))
-            pos, vel = (np.asarray(a) for a in self.gait.at_phase(phase))
+            pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + self.phase0) % 1.0))
             ty = self.l2m.root_q[1]
             vx = self.l2m.root_v[0]
             for r, i in enumerate(rows):
@@ -167,7 +172,7 @@ class AmputeeWalkTask(Task):
         ctrl = np.clip(action[:, self.mot], sim.ctrl_low[self.mot], sim.ctrl_high[self.mot])
         acts = np.stack([force, speed, ctrl, b["act"][:, self.mot_act], force * speed,
                          force / self.mot_peak], 2).reshape(self.n, -1)
-        phase = (self.t * self.control_dt / self.period + self.phase0 + self.phase_off) % 1.0
+        phase = self.phase_at(self.t)
         q_ref, qd_ref = self.gait.at_phase(phase)
         x = q["root_q"][:, 0]
         return SimpleNamespace(
