@@ -26,6 +26,8 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "ddpg_coord_stand")
+    parser.add_argument("--name", default="ddpg_coord_stand",
+                        help="results file stem in benchmarks/results/")
     parser.add_argument("--summary-only", action="store_true",
                         help="only rewrite the results from the run folder (e.g. after a stop)")
     parser.add_argument("overrides", nargs="*")
@@ -39,7 +41,7 @@ def main() -> None:
         subprocess.run(cmd, cwd=ROOT, check=True, env={**os.environ, "RL_WARNINGS": "0"})
     ms = pd.read_csv(run_dir / "milestones.csv")
     OUT.mkdir(parents=True, exist_ok=True)
-    ms.to_csv(OUT / "ddpg_coord_stand_milestones.csv", index=False)
+    ms.to_csv(OUT / f"{args.name}_milestones.csv", index=False)
     metrics = pd.read_csv(run_dir / "metrics.csv")
     lines = ["# ddpg_coord on Stand (paper 004), staged training", "",
              f"Machine: {platform.machine()} (2 shared cores). Command: "
@@ -60,7 +62,7 @@ def main() -> None:
     lines += ["", "Training episodes (with exploration noise), mean length in steps:", "",
               "; ".join(f"{int(r.frames)}: {r.length:.0f}" for r in curve.itertuples()),
               "", "Paper 004's final agent stood 4 s on average; the goal is 5 s."]
-    (OUT / "ddpg_coord_stand.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

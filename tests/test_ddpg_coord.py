@@ -135,3 +135,39 @@ def test_stage_frames_must_add_up():
     cfg = make_cfg(*FAST[:-1], "total_frames=900", STAGES)
     with pytest.raises(ValueError, match="add up to 1000"):
         ddpg_coord.check_stages(cfg)
+
+
+def test_open_loop_prior_starts_every_policy_at_the_excitation_and_keeps_gradients():
+    net, g = actor(2), groups(64)
+    target = torch.tensor([0.1, 0.9, 0.5, 0.3, 0.7])
+    ddpg_coord.start_policies_at(net, target, "cpu")
+    for unit in net.units:
+        out = unit(*g)
+        assert (out - target).abs().max() < 0.02  # whatever the observation
+        out.sum().backward()
+        hidden = [m for m in unit.policy.modules() if isinstance(m, torch.nn.Linear)][0]
+        assert hidden.weight.grad.abs().sum() > 0  # the head's weights are small, not zero
+    with pytest.raises(ValueError, match="shape"):
+        net.units[0].start_at(torch.zeros(3))
+
+
+def test_init_excitation_from_file_is_checked_against_the_body(tmp_path):
+    import json
+
+    from loco.envs.gym_task import load_env_config
+    from loco.envs.mujoco_batch import make_loco_env
+
+    env = make_loco_env(load_env_config("stand"), seed=0)
+    names = list(env.task.body.muscles)
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps({"muscles": names, "excitation": [0.25] * len(names)}))
+    torch.testing.assert_close(ddpg_coord.initial_excitation(str(good), env),
+                               torch.full((len(names),), 0.25))
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"muscles": names[::-1], "excitation": [0.25] * len(names)}))
+    with pytest.raises(ValueError, match="not this body's"):
+        ddpg_coord.initial_excitation(str(bad), env)
+    with pytest.raises(ValueError, match="22 actuators"):
+        ddpg_coord.initial_excitation([0.5, 0.5], env)
+    with pytest.raises(FileNotFoundError, match="stand_open_loop"):
+        ddpg_coord.initial_excitation(str(tmp_path / "none.json"), env)

@@ -14,6 +14,9 @@ anywhere resumes inside its stage.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import torch
 from omegaconf import DictConfig, ListConfig
 from tensordict.nn import TensorDictModule, TensorDictSequential
@@ -105,6 +108,35 @@ def trainable(actor: CoordinatedActor, st: DictConfig) -> list[nn.Parameter]:
     return params
 
 
+def initial_excitation(spec, env) -> torch.Tensor:
+    """``algo.init_excitation``: a list of values in the env's actuator order, or the path of
+    a JSON file ``{"muscles": [...], "excitation": [...]}`` (benchmarks/stand_open_loop.py
+    writes one) whose muscle names must match the body's."""
+    names = list(getattr(env, "base_env", env).task.body.muscles)
+    if isinstance(spec, str):
+        path = Path(spec)
+        if not path.is_file():
+            raise FileNotFoundError(f"algo.init_excitation={spec}: no such file (write one with "
+                                    "`python benchmarks/stand_open_loop.py`)")
+        raw = json.loads(path.read_text())
+        if list(raw.get("muscles", [])) != names:
+            raise ValueError(f"{path}: its muscles {raw.get('muscles')} are not this body's "
+                             f"actuators {names}")
+        values = raw["excitation"]
+    else:
+        values = list(spec)
+    if len(values) != len(names):
+        raise ValueError(f"algo.init_excitation has {len(values)} values; the body has "
+                         f"{len(names)} actuators {names}")
+    return torch.as_tensor(values, dtype=torch.float32)
+
+
+def start_policies_at(actor: CoordinatedActor, excitation: torch.Tensor, device) -> None:
+    """Open-loop prior (not in paper 004): every policy starts out emitting ``excitation``."""
+    for unit in actor.units:
+        unit.start_at(excitation.to(device))
+
+
 def stage_bounds(stages: list[DictConfig]) -> list[int]:
     bounds = [0]
     for st in stages:
@@ -128,6 +160,8 @@ def train(cfg: DictConfig, run: Run) -> None:
     env.close()
     resuming = run.frames > bounds[start]
     best = run.extra.setdefault("best", {})
+    if run.frames == 0 and a.get("init_excitation") is not None:
+        start_policies_at(actor, initial_excitation(a.init_excitation, env), run.device)
 
     for s in range(start, len(stages)):
         st = stages[s]

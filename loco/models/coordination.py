@@ -92,6 +92,19 @@ class PolicyUnit(nn.Module):
         raw = self.policy(self.observers(*groups))
         return self.low + (self.high - self.low) * torch.sigmoid(raw)
 
+    @torch.no_grad()
+    def start_at(self, action: torch.Tensor, weight_scale: float = 0.01) -> None:
+        """Make the untrained unit output ~``action`` whatever it observes: the output
+        layer's bias at the sigmoid's inverse of it, its weights scaled by ``weight_scale``
+        (kept non-zero so gradients reach the hidden layers)."""
+        head = [m for m in self.policy.modules() if isinstance(m, nn.Linear)][-1]
+        if action.shape != head.bias.shape:
+            raise ValueError(f"initial action has shape {tuple(action.shape)}, the policy "
+                             f"outputs {tuple(head.bias.shape)}")
+        u = ((action - self.low) / (self.high - self.low)).clamp(0.02, 0.98)
+        head.bias.copy_(torch.log(u / (1 - u)))
+        head.weight.mul_(weight_scale)
+
 
 class CoordinatedActor(nn.Module):
     """K policy units mixed per actuator by a coordination network (paper 004 Figure 1)."""
