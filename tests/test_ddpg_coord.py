@@ -171,3 +171,37 @@ def test_init_excitation_from_file_is_checked_against_the_body(tmp_path):
         ddpg_coord.initial_excitation([0.5, 0.5], env)
     with pytest.raises(FileNotFoundError, match="stand_open_loop"):
         ddpg_coord.initial_excitation(str(tmp_path / "none.json"), env)
+
+
+def test_critic_warmup_update_leaves_the_actor_bitwise_and_trains_the_critic():
+    from tensordict.nn import TensorDictModule
+
+    from loco.models.heads import q_critic
+
+    net = actor(2)
+    net.active = 0
+    td_actor = TensorDictModule(net, in_keys=["a", "b", "c"], out_keys=["action"])
+    critic = q_critic(9, 5, [16], "relu")
+    critic.in_keys = ["observation", "action"]
+    loss = DDPGLoss(td_actor, critic, delay_actor=True, delay_value=True)
+    optims = {"actor": torch.optim.Adam(net.units[0].parameters(), 1e-2),
+              "critic": torch.optim.Adam(critic.parameters(), 1e-2)}
+    a, b, c = groups(32)
+    batch = TensorDict(a=a, b=b, c=c, observation=torch.cat([a, b, c], -1),
+                       action=torch.rand(32, 5), batch_size=[32])
+    batch["next"] = batch.select("a", "b", "c", "observation").clone()
+    batch["next", "reward"] = torch.randn(32, 1)
+    batch["next", "done"] = torch.zeros(32, 1, dtype=torch.bool)
+    batch["next", "terminated"] = torch.zeros(32, 1, dtype=torch.bool)
+
+    class _Run:
+        frames = updates = 0
+
+    snap = lambda m: {k: v.clone() for k, v in m.state_dict().items()}  # noqa: E731
+    a0, c0 = snap(net), snap(critic)
+    for _ in range(3):
+        ddpg_coord.update(loss, batch.clone(), optims, _Run(), critic_only=True)
+    assert all(torch.equal(v, a0[k]) for k, v in net.state_dict().items())
+    assert any(not torch.equal(v, c0[k]) for k, v in critic.state_dict().items())
+    ddpg_coord.update(loss, batch.clone(), optims, _Run(), critic_only=False)
+    assert any(not torch.equal(v, a0[k]) for k, v in net.state_dict().items())

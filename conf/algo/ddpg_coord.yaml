@@ -27,6 +27,8 @@ algo:
   activation: relu
   critic_hidden: [256, 256]
   milestone_episodes: 35   # paper 004 section 3: 35 test episodes per milestone
+  critic_warmup_frames: 0  # per stage: critic-only updates for this many frames first
+                           # (a stage's `critic_warmup_frames` overrides it)
   init_excitation: null    # open-loop prior, not in paper 004: every policy starts emitting
                            # this excitation (a list, or the JSON of stand_open_loop.py)
   exploration:

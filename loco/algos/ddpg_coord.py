@@ -200,10 +200,21 @@ def train(cfg: DictConfig, run: Run) -> None:
     eval_env.close()
 
 
+def update(loss: DDPGLoss, batch, optims: dict, run: Run, critic_only: bool = False):
+    """One DDPG step; ``critic_only`` steps the critic alone (the actor stays bitwise)."""
+    out = loss(batch)
+    if critic_only:
+        return optimiser_step(out.exclude("loss_actor"), [optims["critic"]], run)
+    return optimiser_step(out, optims.values(), run)
+
+
 def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, best) -> None:
     a = cfg.algo
     updates_per_batch = max(1, round(cfg.frames_per_batch * a.utd_ratio))
     random_frames = run.frames + int(st.get("random_frames", 0))
+    # critic-only updates first: a fresh critic's gradients would otherwise move the actor
+    # at random (they undo an open-loop prior within 20k frames)
+    warm_until = run.frames + int(st.get("critic_warmup_frames", a.get("critic_warmup_frames", 0)))
     policy = TensorDictSequential(loss.actor_network, explore)
     collector = run.collector(policy, random_frames=random_frames, until=until)
     for batch in collector:
@@ -213,7 +224,8 @@ def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, be
         logs = []
         if len(buffer) >= buffer.batch_size:
             for _ in range(updates_per_batch):
-                logs.append(optimiser_step(loss(buffer.sample()), optims.values(), run))
+                logs.append(update(loss, buffer.sample(), optims, run,
+                                   critic_only=run.frames < warm_until))
                 target.step()
         collector.update_policy_weights_()
         result = run.record(batch, mean_scalars(logs), updates=len(logs), stage=s)
