@@ -109,27 +109,35 @@ def physics_loop(task: str, seconds: float) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--tasks", nargs="*", default=["walk", "stand", "amputee_walk"])
-    ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--seconds", type=float, default=1.0, help="per measurement")
+    ap.add_argument("--rounds", type=int, default=5,
+                    help="rounds of (limit, loop, floor) back to back; medians are reported "
+                    "(this machine's speed drifts by up to +-20 % over minutes)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     lines = ["# The collector bar's budget against TorchRL's floor (`python "
              "benchmarks/collector_floor.py`)", "",
              f"- machine: {platform.machine()}, {os.cpu_count()} logical cores; Python "
              f"{platform.python_version()}; torch {torch.__version__}; 1 thread; "
-             f"{args.seconds} s per measurement", "",
+             f"{args.rounds} rounds of (physics limit, mj_step loop, TorchRL floor), "
+             f"{args.seconds} s each, medians over rounds; the ratio is taken per round", "",
              "| task | physics limit (control steps/s) | 85 % budget per N=64 step ms | "
              "mj_step loop alone ms | left for all else ms | TorchRL floor ms | "
-             "floor + physics vs budget |", "|---|---|---|---|---|---|---|"]
+             "(floor + loop) / budget, median (min-max) |", "|---|---|---|---|---|---|---|"]
     for task in args.tasks:
-        mj, k = raw_physics(task, args.seconds)
-        limit = mj / k
-        budget = N / (0.85 * limit) * 1e3
-        loop = physics_loop(task, args.seconds) * 1e3
-        floor = torchrl_floor(task, args.seconds) * 1e3
-        verdict = "over" if floor + loop > budget else "within"
-        lines.append(f"| {task} | {limit:,.0f} | {budget:.2f} | {loop:.2f} | "
-                     f"{budget - loop:.2f} | {floor:.2f} | {verdict} "
-                     f"({(floor + loop) / budget:.0%}) |")
+        rows = []
+        for _ in range(args.rounds):
+            mj, k = raw_physics(task, args.seconds)
+            limit = mj / k
+            budget = N / (0.85 * limit) * 1e3
+            loop = physics_loop(task, args.seconds) * 1e3
+            floor = torchrl_floor(task, args.seconds) * 1e3
+            rows.append((limit, budget, loop, floor, (floor + loop) / budget))
+        med = np.median(np.array(rows), axis=0)
+        ratios = [r[-1] for r in rows]
+        lines.append(f"| {task} | {med[0]:,.0f} | {med[1]:.2f} | {med[2]:.2f} | "
+                     f"{med[1] - med[2]:.2f} | {med[3]:.2f} | {med[4]:.0%} "
+                     f"({min(ratios):.0%}-{max(ratios):.0%}) |")
         print(lines[-1], flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "collector_floor.md").write_text("\n".join(lines) + "\n")
