@@ -33,6 +33,18 @@ def groups(b: int = 6):
     return torch.randn(b, 4), torch.randn(b, 2), torch.randn(b, 3)
 
 
+def transition_batch(b: int = 32) -> TensorDict:
+    """Random transitions with the group keys of `actor()` and a 9-value observation."""
+    a, g, c = groups(b)
+    batch = TensorDict(a=a, b=g, c=c, observation=torch.cat([a, g, c], -1),
+                       action=torch.rand(b, 5), batch_size=[b])
+    batch["next"] = batch.select("a", "b", "c", "observation").clone()
+    batch["next", "reward"] = torch.randn(b, 1)
+    batch["next", "done"] = torch.zeros(b, 1, dtype=torch.bool)
+    batch["next", "terminated"] = torch.zeros(b, 1, dtype=torch.bool)
+    return batch
+
+
 def test_action_is_softmax_weighted_mix_of_policies():
     net, g = actor(), groups()
     w = net.weights(*g)
@@ -69,13 +81,7 @@ def test_refine_stage_keeps_policies_frozen_bitwise():
     opt = torch.optim.Adam(params, 1e-2)
     before = {k: v.clone() for k, v in net.units.state_dict().items()}
     coord_before = {k: v.clone() for k, v in net.coordinator.state_dict().items()}
-    a, b, c = groups(32)
-    batch = TensorDict(a=a, b=b, c=c, observation=torch.cat([a, b, c], -1),
-                       action=torch.rand(32, 5), batch_size=[32])
-    batch["next"] = batch.select("a", "b", "c", "observation").clone()
-    batch["next", "reward"] = torch.randn(32, 1)
-    batch["next", "done"] = torch.zeros(32, 1, dtype=torch.bool)
-    batch["next", "terminated"] = torch.zeros(32, 1, dtype=torch.bool)
+    batch = transition_batch()
     for _ in range(5):
         out = loss(batch.clone())
         opt.zero_grad()
@@ -186,13 +192,7 @@ def test_critic_warmup_update_leaves_the_actor_bitwise_and_trains_the_critic():
     loss = DDPGLoss(td_actor, critic, delay_actor=True, delay_value=True)
     optims = {"actor": torch.optim.Adam(net.units[0].parameters(), 1e-2),
               "critic": torch.optim.Adam(critic.parameters(), 1e-2)}
-    a, b, c = groups(32)
-    batch = TensorDict(a=a, b=b, c=c, observation=torch.cat([a, b, c], -1),
-                       action=torch.rand(32, 5), batch_size=[32])
-    batch["next"] = batch.select("a", "b", "c", "observation").clone()
-    batch["next", "reward"] = torch.randn(32, 1)
-    batch["next", "done"] = torch.zeros(32, 1, dtype=torch.bool)
-    batch["next", "terminated"] = torch.zeros(32, 1, dtype=torch.bool)
+    batch = transition_batch()
 
     class _Run:
         frames = updates = 0
