@@ -212,8 +212,8 @@ def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, be
     a = cfg.algo
     updates_per_batch = max(1, round(cfg.frames_per_batch * a.utd_ratio))
     random_frames = run.frames + int(st.get("random_frames", 0))
-    # critic-only updates first: a fresh critic's gradients would otherwise move the actor
-    # at random (they undo an open-loop prior within 20k frames)
+    # critic-only updates first, so that the actor does not follow a fresh critic's gradients
+    # (on Stand it did not save an open-loop prior: benchmarks/results/ddpg_coord_stand_prior.md)
     warm_until = run.frames + int(st.get("critic_warmup_frames", a.get("critic_warmup_frames", 0)))
     policy = TensorDictSequential(loss.actor_network, explore)
     collector = run.collector(policy, random_frames=random_frames, until=until)
