@@ -62,25 +62,16 @@ def discover(workdir: Path) -> list[tuple[str, str, int]]:
 def gait_activations(run_dir: Path, bins: int = PHASE_BINS) -> pd.DataFrame | None:
     """Mean motor command / muscle excitation per gait-phase bin over one deterministic
     episode of the run's last checkpoint (phase = t * dt / reference period, as the reward)."""
-    from omegaconf import OmegaConf
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from loco.algos import ppo_imitation
-    from loco.envs import make_env
-    from loco.loop import checkpoint as ckpt
+    from loco.evaluate import load_policy
 
-    path = run_dir / "checkpoints" / "last.pt"
-    if not path.is_file():
+    if not (run_dir / "checkpoints" / "last.pt").is_file():
         return None
-    payload = ckpt.load_file(path)
-    cfg = OmegaConf.create(payload["config"])
-    cfg.env.num_worlds = 1
-    env = make_env(cfg.env, seed=12345)
-    modules = ppo_imitation.build(cfg, env)
-    for k, m in modules.items():
-        m.load_state_dict(payload["modules"][k])
+    lp = load_policy(run_dir, checkpoint="last")
+    env = lp.make_env(num_worlds=1)
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-        td = env.rollout(int(cfg.env.max_episode_steps), ppo_imitation.eval_policy(modules))
+        td = env.rollout(int(lp.cfg.env.max_episode_steps), lp.policy)
     task = getattr(env, "base_env", env).task
     act = td["action"].reshape(-1, td["action"].shape[-1]).numpy()
     t = np.arange(1, len(act) + 1)
@@ -99,33 +90,23 @@ def start_comparison(run_dir: Path, worlds: int = 16) -> dict[str, dict[str, flo
     """Deterministic first episodes of ``worlds`` worlds from the last checkpoint, started
     standing (``reference_init=0``, paper 002) and mid-gait (``reference_init=1``): mean steps
     before falling and mean imitation_pos per step (6 joints: at most 6)."""
-    from omegaconf import OmegaConf
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from loco.algos import ppo_imitation
-    from loco.envs import make_env
-    from loco.loop import checkpoint as ckpt
+    from loco.evaluate import load_policy
 
-    path = run_dir / "checkpoints" / "last.pt"
-    if not path.is_file():
+    if not (run_dir / "checkpoints" / "last.pt").is_file():
         return None
-    payload = ckpt.load_file(path)
-    cfg = OmegaConf.create(payload["config"])
-    out = {}
+    lp = load_policy(run_dir, checkpoint="last")
+    policy, out = lp.policy, {}
     for label, init in (("standing", 0.0), ("mid-gait", 1.0)):
-        cfg.env.num_worlds, cfg.env.reference_init = worlds, init
-        env = make_env(cfg.env, seed=777)
-        modules = ppo_imitation.build(cfg, env)
-        for k, m in modules.items():
-            m.load_state_dict(payload["modules"][k])
-        policy = ppo_imitation.eval_policy(modules)
+        env = lp.make_env(num_worlds=worlds, reference_init=init)
         names = getattr(env, "base_env", env).reward_term_names
         col = names.index("imitation_pos")
         length, imit = np.zeros(worlds), np.zeros(worlds)
         alive = np.ones(worlds, bool)
         td = env.reset()
         with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-            for _ in range(int(cfg.env.max_episode_steps)):
+            for _ in range(int(lp.cfg.env.max_episode_steps)):
                 td, nxt = env.step_and_maybe_reset(policy(td))
                 imit += np.where(alive, td["next", "reward_terms"][:, col].numpy(), 0.0)
                 length += alive
