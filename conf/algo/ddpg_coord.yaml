@@ -19,6 +19,12 @@ algo:
   lr_critic: 1.0e-3
   utd_ratio: 0.25
   loss_function: l2
+  twin_critics: false      # true: TD3 (TorchRL TD3Loss; Fujimoto et al. 2018), not in paper 004
+  policy_noise: 0.1        # TD3 target-policy noise std (action units) ...
+  noise_clip: 0.2          # ... clipped to +-noise_clip
+  actor_delay: 1           # actor steps every actor_delay-th update (TD3: 2)
+  bc_alpha: null           # a number: TD3+BC anchor to the buffer's actions (Fujimoto & Gu
+                           # 2021, alpha 2.5 there; loco/objectives/bc_anchor.py), not in paper 004
   n_policies: 2            # policies before any `expand` stage
   latent: 16               # per mini-observer
   observer_hidden: [32]

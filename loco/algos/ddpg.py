@@ -10,12 +10,13 @@ from omegaconf import DictConfig
 from tensordict.nn import TensorDictSequential
 from torch import nn
 from torchrl.modules import AdditiveGaussianModule, OrnsteinUhlenbeckProcessModule
-from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+from torchrl.objectives import DDPGLoss, LossModule, SoftUpdate, TD3Loss, ValueEstimators
 
 from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
 from loco.buffers import make_buffer
 from loco.loop.run import Run
 from loco.models.heads import deterministic_actor, q_critic
+from loco.objectives.bc_anchor import anchor_actor_loss
 
 
 def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
@@ -47,21 +48,45 @@ def make_exploration(cfg: DictConfig, env, device: torch.device) -> nn.Module:
     raise ValueError(f"algo.exploration.kind={e.kind!r}: choose gaussian or ou.")
 
 
-def make_loss(cfg: DictConfig, modules: dict[str, nn.Module]) -> DDPGLoss:
-    """DDPGLoss with target actor and critic, TD(0) targets at `algo.gamma`."""
-    loss = DDPGLoss(
-        modules["actor"], modules["qvalue"], loss_function=cfg.algo.loss_function,
-        delay_actor=True, delay_value=True,
-    )
-    loss.make_value_estimator(ValueEstimators.TD0, gamma=float(cfg.algo.gamma))
+def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], spec=None) -> LossModule:
+    """DDPGLoss with target actor and critic, TD(0) targets at `algo.gamma`; with
+    `algo.twin_critics` TorchRL's TD3Loss instead (Fujimoto et al. 2018: two critics, the
+    smaller target, target-policy noise `algo.policy_noise` clipped to `algo.noise_clip`).
+    n-step transitions (`buffer.n_steps`) carry `steps_to_next_obs`, which TD(0) turns into
+    gamma^n."""
+    a = cfg.algo
+    if a.get("twin_critics", False):
+        loss = TD3Loss(
+            modules["actor"], modules["qvalue"], action_spec=spec,
+            policy_noise=float(a.get("policy_noise", 0.2)),
+            noise_clip=float(a.get("noise_clip", 0.5)), loss_function=a.loss_function,
+            delay_actor=True, delay_qvalue=True,
+        )
+    else:
+        loss = DDPGLoss(modules["actor"], modules["qvalue"], loss_function=a.loss_function,
+                        delay_actor=True, delay_value=True)
+    loss.make_value_estimator(ValueEstimators.TD0, gamma=float(a.gamma))
     return loss
 
 
-def make_optimisers(cfg: DictConfig, loss: DDPGLoss) -> dict[str, torch.optim.Optimizer]:
+def critic_params(loss: LossModule) -> list[torch.Tensor]:
+    """The trained critic parameters of a DDPGLoss or TD3Loss."""
+    params = getattr(loss, "qvalue_network_params", None)
+    if params is None:
+        params = loss.value_network_params
+    return list(params.flatten_keys().values())
+
+
+def actor_due(a: DictConfig, updates: int) -> bool:
+    """TD3's delayed policy updates: the actor steps every `algo.actor_delay`-th update."""
+    return updates % max(1, int(a.get("actor_delay", 1))) == 0
+
+
+def make_optimisers(cfg: DictConfig, loss: LossModule) -> dict[str, torch.optim.Optimizer]:
     a = cfg.algo
     return {
         "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": torch.optim.Adam(loss.value_network_params.flatten_keys().values(), a.lr_critic),
+        "critic": torch.optim.Adam(critic_params(loss), a.lr_critic),
     }
 
 
@@ -70,7 +95,7 @@ def train(cfg: DictConfig, run: Run) -> None:
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     explore = make_exploration(cfg, env, run.device)
     env.close()
-    loss = make_loss(cfg, modules).to(run.device)
+    loss = make_loss(cfg, modules, action_spec(env)).to(run.device)
     target = SoftUpdate(loss, tau=float(cfg.algo.tau))
     optims = make_optimisers(cfg, loss)
     buffer = make_buffer(cfg.buffer, run.device)
@@ -81,13 +106,22 @@ def train(cfg: DictConfig, run: Run) -> None:
     collector = run.collector(TensorDictSequential(modules["actor"], explore), random_frames)
     for batch in collector:
         run.check(batch)
-        buffer.extend(batch.reshape(-1))
+        buffer.extend(batch)
         explore.step(batch.numel())
         logs = []
         if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
-            for _ in range(updates_per_batch):
-                loss_td = loss(buffer.sample())
-                logs.append(optimiser_step(loss_td, optims.values(), run))
+            for i in range(updates_per_batch):
+                sample = buffer.sample()
+                loss_td = loss(sample)
+                if cfg.algo.get("bc_alpha") is not None:
+                    loss_td = anchor_actor_loss(loss_td, modules["actor"], sample,
+                                                float(cfg.algo.bc_alpha))
+                if actor_due(cfg.algo, run.updates + i):
+                    logs.append(optimiser_step(loss_td, optims.values(), run))
+                else:  # TD3's delayed policy update; the actor's losses are still logged
+                    optimiser_step(loss_td.exclude("loss_actor", "loss_bc"), [optims["critic"]],
+                                   run)
+                    logs.append(loss_td.detach())
                 target.step()
         collector.update_policy_weights_()
         run.record(batch, mean_scalars(logs), updates=len(logs), sigma=_noise_scale(explore))

@@ -21,15 +21,16 @@ import torch
 from omegaconf import DictConfig, ListConfig
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
-from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+from torchrl.objectives import LossModule, SoftUpdate
 
 from loco.algos.common import action_spec, mean_scalars, optimiser_step
-from loco.algos.ddpg import make_exploration
+from loco.algos.ddpg import actor_due, critic_params, make_exploration, make_loss
 from loco.buffers import make_buffer
 from loco.loop.milestones import milestone_report
 from loco.loop.run import Run
 from loco.models.coordination import CoordinatedActor
 from loco.models.heads import q_critic
+from loco.objectives.bc_anchor import anchor_actor_loss
 
 KINDS = ("train_policy", "aggregate", "expand", "refine")
 
@@ -83,7 +84,11 @@ def build(cfg: DictConfig, env, stage: int | None = None) -> dict[str, nn.Module
 
 
 def new_critic(cfg: DictConfig, env, obs_dim: int) -> nn.Module:
-    return q_critic(obs_dim, action_spec(env).shape[-1], cfg.algo.critic_hidden, "relu")
+    """Plain MLP critic on the observation groups (the keys the actor reads, so TD3Loss,
+    which passes only the actor's inputs on, finds them) and the action."""
+    keys = [k for k, _ in observation_groups(env)]
+    return q_critic(obs_dim, action_spec(env).shape[-1], cfg.algo.critic_hidden, "relu",
+                    obs_key=keys)
 
 
 def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
@@ -175,15 +180,10 @@ def train(cfg: DictConfig, run: Run) -> None:
                 critic = new_critic(cfg, env, obs_dim).to(run.device)
         actor.active = int(st.policy) if st.kind == "train_policy" else None
         params = trainable(actor, st)
-        loss = DDPGLoss(actor_td, critic, loss_function=a.loss_function, delay_actor=True,
-                        delay_value=True)
-        loss.make_value_estimator(ValueEstimators.TD0, gamma=float(a.gamma))
+        loss = make_loss(cfg, {"actor": actor_td, "qvalue": critic}, action_spec(env))
         target = SoftUpdate(loss, tau=float(a.tau))
-        optims = {
-            "actor": torch.optim.Adam(params, a.lr_actor),
-            "critic": torch.optim.Adam(loss.value_network_params.flatten_keys().values(),
-                                       a.lr_critic),
-        }
+        optims = {"actor": torch.optim.Adam(params, a.lr_actor),
+                  "critic": torch.optim.Adam(critic_params(loss), a.lr_critic)}
         reset_buffer = st.kind == "train_policy" or st.get("reset_buffer", st.kind == "aggregate")
         keep = fresh_stage and not reset_buffer and run.buffer is not None
         buffer = run.buffer if keep else make_buffer(cfg.buffer, run.device)
@@ -200,11 +200,16 @@ def train(cfg: DictConfig, run: Run) -> None:
     eval_env.close()
 
 
-def update(loss: DDPGLoss, batch, optims: dict, run: Run, critic_only: bool = False):
-    """One DDPG step; ``critic_only`` steps the critic alone (the actor stays bitwise)."""
+def update(loss: LossModule, batch, optims: dict, run: Run, critic_only: bool = False,
+           bc_alpha: float | None = None):
+    """One DDPG step; ``critic_only`` steps the critic alone (the actor stays bitwise);
+    ``bc_alpha`` anchors the actor to the buffer's actions (`loco.objectives.bc_anchor`)."""
     out = loss(batch)
-    if critic_only:
-        return optimiser_step(out.exclude("loss_actor"), [optims["critic"]], run)
+    if bc_alpha is not None:
+        out = anchor_actor_loss(out, loss.actor_network, batch, float(bc_alpha))
+    if critic_only:  # the actor's losses are still logged
+        optimiser_step(out.exclude("loss_actor", "loss_bc"), [optims["critic"]], run)
+        return out.detach()
     return optimiser_step(out, optims.values(), run)
 
 
@@ -219,13 +224,14 @@ def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, be
     collector = run.collector(policy, random_frames=random_frames, until=until)
     for batch in collector:
         run.check(batch)
-        buffer.extend(batch.reshape(-1))
+        buffer.extend(batch)
         explore.step(batch.numel())
         logs = []
         if len(buffer) >= buffer.batch_size:
-            for _ in range(updates_per_batch):
-                logs.append(update(loss, buffer.sample(), optims, run,
-                                   critic_only=run.frames < warm_until))
+            for i in range(updates_per_batch):
+                critic_only = run.frames < warm_until or not actor_due(a, run.updates + i)
+                logs.append(update(loss, buffer.sample(), optims, run, critic_only=critic_only,
+                                   bc_alpha=a.get("bc_alpha")))
                 target.step()
         collector.update_policy_weights_()
         result = run.record(batch, mean_scalars(logs), updates=len(logs), stage=s)

@@ -71,7 +71,7 @@ def train(cfg: DictConfig, run: Run) -> None:
     collector = run.collector(modules["actor"], random_frames=random_frames)
     for batch in collector:
         run.check(batch)
-        buffer.extend(batch.reshape(-1))
+        buffer.extend(batch)
         logs = []
         if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
             for _ in range(updates_per_batch):

@@ -110,7 +110,7 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
     collector = run.collector(modules["actor"], random_frames=random_frames)
     for batch in collector:
         run.check(batch)
-        buffer.extend(batch if segmented else batch.reshape(-1))
+        buffer.extend(batch)
         logs = []
         if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
             for _ in range(updates_per_batch):

@@ -93,16 +93,18 @@ def q_critic(
     hidden: Sequence[int],
     activation: str = "relu",
     out_features: int = 1,
-    obs_key: str = "observation",
+    obs_key: str | tuple | list = "observation",
     **net: bool,
 ) -> ValueOperator:
     """Q(s, a) -> `state_action_value` (out_features > 1 gives one head per reward term).
 
-    `net` passes `layer_norm` / `residual` to the MLP.
+    `obs_key` may be a list of keys (concatenated, `obs_dim` their total size); `net`
+    passes `layer_norm` / `residual` to the MLP.
     """
+    keys = list(obs_key) if isinstance(obs_key, list) else [obs_key]  # a tuple is one key
     return ValueOperator(
         mlp(obs_dim + act_dim, out_features, hidden, activation, **net),
-        in_keys=[obs_key, "action"],
+        in_keys=[*keys, "action"],
         out_keys=["state_action_value"],
     )
 
