@@ -39,7 +39,8 @@ def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subpro
     return start(cmd, ROOT, workdir / f"{condition}_seed{seed}.log")
 
 
-def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True) -> None:
+def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True,
+              name: str = "sac_vec_walk", extra: list[str] | None = None) -> None:
     frames = []
     for condition, seed in runs:
         path = workdir / f"{condition}_seed{seed}" / "metrics.csv"
@@ -52,10 +53,11 @@ def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True) -> 
         print("no metrics written")
         return
     df = pd.concat(frames)
-    df.to_csv(OUT / "sac_vec_walk.csv", index=False)
+    df.to_csv(OUT / f"{name}.csv", index=False)
     lines = ["# sac_vec on Walk (difficulty 1), with and without IMU terms", "",
              f"Machine: {platform.machine()}, 2 cores shared by both runs; command: "
-             "`python benchmarks/sac_vec_walk.py` (see its docstring). Return is the weighted "
+             f"`python benchmarks/sac_vec_walk.py {' '.join(extra or [])}` (see its docstring). "
+             "Return is the weighted "
              "scalar (the terms differ between conditions, so compare per-term columns too).",
              "", "| condition | seed | frames | updates | wall s | episodes | last-10 mean "
              "return | last-10 mean length | mean abs IMU dev per step (roll, pitch, yaw) rad |",
@@ -85,7 +87,7 @@ def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True) -> 
         lines.append(f"- {condition} seed {seed}: " + "; ".join(
             f"{int(r.frames)} fr / {r.wall:.0f} s: {r.ret:.2f} (len {r.length:.0f})"
             for r in s.itertuples()))
-    (OUT / "sac_vec_walk.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     if echo:
         print("\n".join(lines))
 
@@ -95,14 +97,20 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=30)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0])
     parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "sac_vec_walk")
+    parser.add_argument("--name", default="sac_vec_walk",
+                        help="results file stem in benchmarks/results/")
+    parser.add_argument("--summary-only", action="store_true",
+                        help="only rewrite the results from the run folders")
     parser.add_argument("extra", nargs="*", help="extra Hydra overrides for both conditions")
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
     OUT.mkdir(parents=True, exist_ok=True)
     runs = [(c, s) for s in args.seeds for c in CONDITIONS]
-    procs = [launch(c, s, args.workdir, args.extra) for c, s in runs]
-    run_for(procs, args.minutes, 30, lambda: summarise(args.workdir, runs, echo=False))
-    summarise(args.workdir, runs)
+    if not args.summary_only:
+        procs = [launch(c, s, args.workdir, args.extra) for c, s in runs]
+        run_for(procs, args.minutes, 30,
+                lambda: summarise(args.workdir, runs, False, args.name, args.extra))
+    summarise(args.workdir, runs, name=args.name, extra=args.extra)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,9 @@ DDPG recipes: flags at a window's end, gamma^m targets, twin critics, delayed ac
 
 from __future__ import annotations
 
+import tempfile
+from pathlib import Path
+
 import pytest
 import torch
 from conftest import FAST, make_cfg, train_in_process
@@ -197,7 +200,9 @@ def test_bc_anchor_is_scale_free_q_term_plus_mse_to_buffer_actions(twin):
     torch.testing.assert_close(out["loss_bc"], ((pi - batch["action"]) ** 2).mean())
     out["loss_bc"].backward()
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in net.units[0].parameters())
-    assert all(p.grad is None for p in critic.parameters()), "the BC term must not move critics"
+    trained = list(ddpg.critic_params(loss))  # TD3: the loss's stacked twins
+    assert all(p.grad is None for p in [*critic.parameters(), *trained]), \
+        "the BC term must not move critics"
     assert all(p.grad is None for p in net.units[1].parameters()), "only the trained policy"
 
 
@@ -220,3 +225,97 @@ def test_critic_only_update_with_anchor_leaves_the_actor_bitwise():
     assert {"loss_actor", "loss_bc", "loss_qvalue"} <= set(logs[0].keys())
     ddpg_coord.update(loss, transition_batch(), optims, _Run(), bc_alpha=2.5)
     assert any(not torch.equal(v, snap[k]) for k, v in net.state_dict().items())
+
+
+def test_bc_anchor_normalises_by_mean_abs_q_of_the_policy():
+    from test_ddpg_coord import transition_batch
+
+    from loco.objectives.bc_anchor import anchor_actor_loss
+
+    net, critic, loss = coordinated_loss(twin=False)
+    batch = transition_batch()
+    plain = loss(batch.clone())
+    q = torch.tensor([3.0, -1.0, -1.0, -1.0])  # mean -> 0, mean|Q| = 1.5
+    out = anchor_actor_loss(plain, loss.actor_network, batch, alpha=2.5, q_policy=q)
+    torch.testing.assert_close(out["loss_actor"], 2.5 * plain["loss_actor"] / 1.5)
+    net2, critic2, td3 = coordinated_loss(twin=True)
+    out3 = td3(batch.clone())
+    q1 = out3["state_action_value_actor"][0]
+    torch.testing.assert_close(anchor_actor_loss(out3, td3.actor_network, batch, 2.5)
+                               ["loss_actor"], 2.5 * out3["loss_actor"] / q1.abs().mean())
+
+
+def test_drop_pending_forgets_waiting_steps_so_a_new_collector_starts_clean():
+    from loco.buffers.nstep import drop_pending
+
+    rb = buffer(3)
+    rb.extend(rollout(1, 6))          # steps 3, 4, 5 wait for the next batch
+    drop_pending(rb)
+    rb.extend(rollout(1, 6, start=50))  # a new collector: a reset, new episodes
+    got = by_obs(rb)
+    assert set(got) == {0.0, 1.0, 2.0, 50.0, 51.0, 52.0}
+    assert all(got[k]["next", "observation"].item() == k + 3 for k in got)
+    drop_pending(buffer(1))  # plain one-step buffers: nothing to forget
+
+
+def test_multi_worker_batches_keep_their_rows():
+    rb = buffer(2)
+    ro = rollout(6, 5)
+    rb.extend(ro.reshape(2, 3, 5))  # [workers, worlds, T] from collector=multi
+    got = by_obs(rb)
+    assert len(got) == 6 * 3 and all(got[k]["next", "observation"].item() == k + 2 for k in got)
+
+
+def test_nstep_buffer_refuses_collectors_and_recipes_that_would_mix_it():
+    from loco.loop.collectors import make_collector
+
+    cfg = make_cfg("+algo=ddpg", "collector=multi", "collector.name=multi_async",
+                   "buffer.n_steps=3")
+    with pytest.raises(ValueError, match="multi_async"):
+        make_collector(cfg, lambda: None, None, 0, torch.device("cpu"))
+
+    cfg = make_cfg("+algo=sac_vec", "buffer=plain", "buffer.n_steps=3", *FAST[:2],
+                   "total_frames=200")
+    with pytest.raises(ValueError, match="buffer.n_steps=1"):
+        train_in_process(cfg, Path(tempfile.mkdtemp()) / "run")
+
+
+def test_twin_critics_survive_stages_that_keep_the_critic(tmp_run, monkeypatch):
+    from test_ddpg_coord import FAST as COORD_FAST
+
+    from loco.algos import ddpg_coord
+    from loco.loop.run import Run
+
+    seen = []
+    original = Run.track
+
+    def spy(self, modules, optims, eval_policy, buffer=None):
+        loss = modules["loss"]
+        seen.append(loss.qvalue_network_params.clone().data)
+        return original(self, modules, optims, eval_policy, buffer)
+
+    finished = []
+    original_stage = ddpg_coord._run_stage
+
+    def after_stage(cfg, run, st, s, until, loss, *args):
+        original_stage(cfg, run, st, s, until, loss, *args)
+        finished.append(loss.qvalue_network_params.clone().data)
+
+    monkeypatch.setattr(Run, "track", spy)
+    monkeypatch.setattr(ddpg_coord, "_run_stage", after_stage)
+    run = train_in_process(make_cfg(*COORD_FAST, "algo.twin_critics=true",
+                                    "algo.actor_delay=2", "buffer.n_steps=3"), tmp_run)
+    assert run.frames == 1000 and len(seen) == len(finished) == 5
+    # expand (3) and refine (4) keep the critic: they start from the trained twins
+    for s in (3, 4):
+        assert all(torch.equal(a, b) for a, b in zip(seen[s].values(True, True),
+                                                     finished[s - 1].values(True, True)))
+    # the two twins differ (TD3's independent critics), and training moved them
+    w = [v for v in finished[4].values(True, True)][0]
+    assert not torch.equal(w[0], w[1])
+    assert not all(torch.equal(a, b) for a, b in zip(seen[4].values(True, True),
+                                                     finished[4].values(True, True)))
+    critic = run.modules["critic"]  # the module that checkpoints hold = the first twin
+    first = TensorDict.from_module(critic)
+    assert all(torch.equal(a, b[0]) for a, b in zip(first.values(True, True),
+                                                    finished[4].values(True, True)))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import torch
 from omegaconf import DictConfig
+from tensordict import TensorDict
 from tensordict.nn import TensorDictSequential
 from torch import nn
 from torchrl.modules import AdditiveGaussianModule, OrnsteinUhlenbeckProcessModule
@@ -77,6 +78,23 @@ def critic_params(loss: LossModule) -> list[torch.Tensor]:
     return list(params.flatten_keys().values())
 
 
+def carry_twin_critics(new: LossModule, old: LossModule | None) -> None:
+    """A TD3Loss trains its own stacked copies of the critic, not the module it was built
+    from: when a stage keeps the critic, carry the trained twins (and their targets) over."""
+    if old is None or getattr(old, "qvalue_network_params", None) is None:
+        return
+    new.qvalue_network_params.data.update_(old.qvalue_network_params.data)
+    new.target_qvalue_network_params.data.update_(old.target_qvalue_network_params.data)
+
+
+def sync_critic_module(loss: LossModule, critic: nn.Module) -> None:
+    """Write a TD3Loss's first trained critic into `critic` (what checkpoints and analysis
+    read as the critic); DDPGLoss trains the module itself."""
+    params = getattr(loss, "qvalue_network_params", None)
+    if params is not None:
+        TensorDict.from_module(critic).data.update_(params[0].data)
+
+
 def actor_due(a: DictConfig, updates: int) -> bool:
     """TD3's delayed policy updates: the actor steps every `algo.actor_delay`-th update."""
     return updates % max(1, int(a.get("actor_delay", 1))) == 0
@@ -118,11 +136,11 @@ def train(cfg: DictConfig, run: Run) -> None:
                                                 float(cfg.algo.bc_alpha))
                 if actor_due(cfg.algo, run.updates + i):
                     logs.append(optimiser_step(loss_td, optims.values(), run))
+                    target.step()  # TD3: targets move with the (delayed) actor steps
                 else:  # TD3's delayed policy update; the actor's losses are still logged
                     optimiser_step(loss_td.exclude("loss_actor", "loss_bc"), [optims["critic"]],
                                    run)
                     logs.append(loss_td.detach())
-                target.step()
         collector.update_policy_weights_()
         run.record(batch, mean_scalars(logs), updates=len(logs), sigma=_noise_scale(explore))
     collector.shutdown()

@@ -24,8 +24,16 @@ from torch import nn
 from torchrl.objectives import LossModule, SoftUpdate
 
 from loco.algos.common import action_spec, mean_scalars, optimiser_step
-from loco.algos.ddpg import actor_due, critic_params, make_exploration, make_loss
+from loco.algos.ddpg import (
+    actor_due,
+    carry_twin_critics,
+    critic_params,
+    make_exploration,
+    make_loss,
+    sync_critic_module,
+)
 from loco.buffers import make_buffer
+from loco.buffers.nstep import drop_pending
 from loco.loop.milestones import milestone_report
 from loco.loop.run import Run
 from loco.models.coordination import CoordinatedActor
@@ -168,19 +176,24 @@ def train(cfg: DictConfig, run: Run) -> None:
     if run.frames == 0 and a.get("init_excitation") is not None:
         start_policies_at(actor, initial_excitation(a.init_excitation, env), run.device)
 
+    prev_loss = None  # the last stage's loss (TD3's trained twins live there)
     for s in range(start, len(stages)):
         st = stages[s]
         fresh_stage = not (resuming and s == start)
+        critic_reset = st.kind == "train_policy" or st.get("reset_critic", st.kind == "aggregate")
         if fresh_stage:
             if st.kind == "expand":
                 actor.add_unit(int(st.copy_from))
             if st.kind == "aggregate":
                 actor.reset_coordinator()
-            if st.kind == "train_policy" or st.get("reset_critic", st.kind == "aggregate"):
+            if critic_reset:
                 critic = new_critic(cfg, env, obs_dim).to(run.device)
         actor.active = int(st.policy) if st.kind == "train_policy" else None
         params = trainable(actor, st)
         loss = make_loss(cfg, {"actor": actor_td, "qvalue": critic}, action_spec(env))
+        loss = loss.to(run.device)
+        if fresh_stage and not critic_reset:
+            carry_twin_critics(loss, prev_loss)
         target = SoftUpdate(loss, tau=float(a.tau))
         optims = {"actor": torch.optim.Adam(params, a.lr_actor),
                   "critic": torch.optim.Adam(critic_params(loss), a.lr_critic)}
@@ -191,6 +204,8 @@ def train(cfg: DictConfig, run: Run) -> None:
         run.track(modules, optims, actor_td, buffer)
         run.extra["stage"] = s
         _run_stage(cfg, run, st, s, bounds[s + 1], loss, target, optims, explore, buffer, best)
+        sync_critic_module(loss, critic)
+        prev_loss = loss
         if st.kind == "train_policy" and str(st.policy) in best:
             actor.units[int(st.policy)].load_state_dict(best[str(st.policy)]["state"])
         milestone_report(eval_env, actor_td, int(a.milestone_episodes),
@@ -221,6 +236,7 @@ def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, be
     # (on Stand it did not save an open-loop prior: benchmarks/results/ddpg_coord_stand_prior.md)
     warm_until = run.frames + int(st.get("critic_warmup_frames", a.get("critic_warmup_frames", 0)))
     policy = TensorDictSequential(loss.actor_network, explore)
+    drop_pending(buffer)  # a kept buffer's n-step windows must not join the new resets
     collector = run.collector(policy, random_frames=random_frames, until=until)
     for batch in collector:
         run.check(batch)
@@ -232,7 +248,8 @@ def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, be
                 critic_only = run.frames < warm_until or not actor_due(a, run.updates + i)
                 logs.append(update(loss, buffer.sample(), optims, run, critic_only=critic_only,
                                    bc_alpha=a.get("bc_alpha")))
-                target.step()
+                if actor_due(a, run.updates + i):  # TD3: targets move with the actor steps
+                    target.step()
         collector.update_policy_weights_()
         result = run.record(batch, mean_scalars(logs), updates=len(logs), stage=s)
         if result is not None and st.kind == "train_policy":

@@ -102,6 +102,9 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
     }
     buffer = make_buffer(cfg.buffer, run.device)
     segmented = hasattr(buffer, "segmenter")
+    if not segmented and int(cfg.buffer.get("n_steps", 1)) > 1:
+        raise ValueError("sac_vec computes n-step targets inside segments (algo.n_steps, "
+                         "buffer=segment_per); with buffer=plain keep buffer.n_steps=1.")
     run.track({**modules, **(extra_modules or {}), "loss": loss}, optims,
               eval_policy(modules), buffer)
 

@@ -23,12 +23,11 @@ except ImportError as err:  # pragma: no cover - only with another torchrl
 
 
 def _as_rollout(td: TensorDictBase) -> TensorDictBase:
-    """`[N, T]` rollouts as they are; a single `[T]` rollout as `[1, T]`."""
+    """Rollouts as `[rows, T]`: `[T]` -> `[1, T]`, `[W, N, T]` (workers x worlds) -> `[W*N, T]`.
+    Rows must come in the same order at every extend (sync, multi and ray collectors do)."""
     if td.ndim == 1:
         return td.unsqueeze(0)
-    if td.ndim != 2:
-        raise ValueError(f"n-step replay expects [T] or [N, T] rollouts, got {tuple(td.shape)}")
-    return td
+    return td.reshape(-1, td.shape[-1])
 
 
 class FlattenTransitions(Transform):
@@ -44,8 +43,11 @@ class FlattenTransitions(Transform):
 class NStepTransitions(MultiStepTransform):
     """n-step transitions from `[N, T]` rollouts (time last), flattened for a 1-D storage.
 
-    The last n-1 steps of each extend wait for the next one (TorchRL's behaviour), so a
+    The last n steps of each extend wait for the next one (TorchRL's behaviour), so a
     window spans collector batches; windows stop at ``done`` and never cross episodes.
+    `drop_pending` forgets the waiting steps when a new collector starts (its reset would
+    otherwise join them to new episodes); they are not checkpointed either, so a resumed
+    run loses at most n steps per world.
     """
 
     def _inv_call(self, tensordict: TensorDictBase) -> TensorDictBase | None:
@@ -69,3 +71,11 @@ class NStepTransitions(MultiStepTransform):
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         return tensordict
+
+
+def drop_pending(buffer) -> None:
+    """Forget the n-step steps waiting in `buffer`'s transform (call before a new collector
+    resets the envs; a no-op for other buffers)."""
+    for t in getattr(buffer, "transform", None) or []:
+        if isinstance(t, NStepTransitions):
+            t._buffer = None

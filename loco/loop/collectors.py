@@ -45,6 +45,10 @@ def make_collector(
     )
     name = cfg.collector.name
     workers = int(cfg.collector.get("num_workers", 1))
+    if name == "multi_async" and int((cfg.get("buffer") or {}).get("n_steps", 1)) > 1:
+        raise ValueError("buffer.n_steps > 1 joins consecutive batches per world, which "
+                         "collector=multi_async interleaves across workers; use "
+                         "collector=multi, sync or ray, or buffer.n_steps=1.")
     if name == "ray":  # Ray is imported there, only when chosen
         from loco.loop.ray_collector import make_ray_collector
 

@@ -101,7 +101,8 @@ def q_critic(
     `obs_key` may be a list of keys (concatenated, `obs_dim` their total size); `net`
     passes `layer_norm` / `residual` to the MLP.
     """
-    keys = list(obs_key) if isinstance(obs_key, list) else [obs_key]  # a tuple is one key
+    # a str or a tuple (nested key) is one key; a list (or Hydra ListConfig) several
+    keys = [obs_key] if isinstance(obs_key, str | tuple) else list(obs_key)
     return ValueOperator(
         mlp(obs_dim + act_dim, out_features, hidden, activation, **net),
         in_keys=[*keys, "action"],

@@ -11,19 +11,25 @@ the critic's gradient toppling a standing policy (benchmarks/results/ddpg_coord_
 
 from __future__ import annotations
 
+import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
 
 def anchor_actor_loss(
-    loss_td: TensorDictBase, actor: TensorDictModuleBase, batch: TensorDictBase, alpha: float
+    loss_td: TensorDictBase, actor: TensorDictModuleBase, batch: TensorDictBase, alpha: float,
+    q_policy: torch.Tensor | None = None,
 ) -> TensorDictBase:
     """`loss_td` of DDPGLoss/TD3Loss with `loss_actor` rescaled and `loss_bc` added.
 
-    ``loss_actor`` there is -mean Q(s, pi(s)); its magnitude stands for mean|Q| (exact when
-    the values share a sign, as with Stand's positive rewards).
+    ``q_policy``: Q(s, pi(s)) per sample for the normaliser mean|Q|; TD3Loss reports it
+    (``state_action_value_actor``, first critic); without it |mean Q| = |loss_actor| is used,
+    which equals mean|Q| only when the values share a sign.
     """
-    q_scale = loss_td["loss_actor"].detach().abs().clamp_min(1e-6)
+    if q_policy is None and "state_action_value_actor" in loss_td.keys():
+        q_policy = loss_td["state_action_value_actor"][0]
+    q = loss_td["loss_actor"] if q_policy is None else q_policy
+    q_scale = q.detach().abs().mean().clamp_min(1e-6)
     out = loss_td.clone(False)
     out["loss_actor"] = alpha * loss_td["loss_actor"] / q_scale
     action = actor(batch.select(*actor.in_keys).clone(False))["action"]
