@@ -205,3 +205,17 @@ def test_critic_warmup_update_leaves_the_actor_bitwise_and_trains_the_critic():
     assert any(not torch.equal(v, c0[k]) for k, v in critic.state_dict().items())
     ddpg_coord.update(loss, batch.clone(), optims, _Run(), critic_only=False)
     assert any(not torch.equal(v, a0[k]) for k, v in net.state_dict().items())
+
+
+def test_a_finished_staged_run_continues_with_appended_stages(tmp_run):
+    train_in_process(make_cfg(*FAST), tmp_run)
+    more = STAGES[:-1] + ", {name: ref2, kind: refine, frames: 200}]"
+    cfg = prepare_config(make_cfg(*FAST[:-1], "total_frames=1200", more, f"resume={tmp_run}"))
+    run = train_in_process(cfg, tmp_run)
+    assert run.frames == 1200
+    ms = pd.read_csv(tmp_run / "milestones.csv")
+    assert ms.milestone.tolist()[-2:] == ["04_ref", "05_ref2"]
+    changed = STAGES.replace("frames: 200}]", "frames: 300}]")
+    with pytest.raises(ValueError, match="algo.stages"):
+        prepare_config(make_cfg(*FAST[:-1], "total_frames=1300", changed + "",
+                                f"resume={tmp_run}"))

@@ -65,6 +65,11 @@ def flatten(cfg: DictConfig | dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _appends(old: Any, new: Any) -> bool:
+    """`new` is the list `old` with stages added at its end."""
+    return isinstance(old, list) and isinstance(new, list) and new[: len(old)] == old
+
+
 def config_diff(old: DictConfig | dict, new: DictConfig | dict) -> list[str]:
     """Human-readable differences between two configs, ignoring RESUMABLE_KEYS."""
 
@@ -74,6 +79,8 @@ def config_diff(old: DictConfig | dict, new: DictConfig | dict) -> list[str]:
     a, b = flatten(old), flatten(new)
     lines = []
     for key in sorted(set(a) | set(b)):
+        if key == "algo.stages" and _appends(a.get(key), b.get(key)):
+            continue  # a staged run may be continued with more stages after its last
         if keep(key) and a.get(key, "<missing>") != b.get(key, "<missing>"):
             lines.append(f"{key}: {a.get(key, '<missing>')!r} -> {b.get(key, '<missing>')!r}")
     return lines
