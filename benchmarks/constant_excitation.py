@@ -26,12 +26,12 @@ def seconds_up(task: str, excitation: torch.Tensor) -> float:
     cfg = load_env_config(task)
     cfg["num_worlds"] = 1
     env = make_env(cfg, seed=0)
-    td, steps = env.reset(), 0
-    for steps in range(1, int(cfg["max_episode_steps"]) + 1):
+    td, steps, done = env.reset(), 0, False
+    while not done and steps < int(cfg["max_episode_steps"]):
         td["action"] = excitation.view(1, -1)
         td = env.step(td)
-        if td["next", "done"].any():
-            break
+        steps += 1
+        done = bool(td["next", "done"].any())
         td = td["next"]
     env.close()
     return steps * float(cfg["control_dt"])

@@ -80,7 +80,8 @@ def critic_params(loss: LossModule) -> list[torch.Tensor]:
 
 def carry_twin_critics(new: LossModule, old: LossModule | None) -> None:
     """A TD3Loss trains its own stacked copies of the critic, not the module it was built
-    from: when a stage keeps the critic, carry the trained twins (and their targets) over."""
+    from: when a stage keeps the critic, carry the trained twins (and their targets) over.
+    (A resumed run gets them back from the checkpoint's loss state instead, in Run.track.)"""
     if old is None or getattr(old, "qvalue_network_params", None) is None:
         return
     new.qvalue_network_params.data.update_(old.qvalue_network_params.data)
