@@ -219,3 +219,15 @@ def test_a_finished_staged_run_continues_with_appended_stages(tmp_run):
     with pytest.raises(ValueError, match="algo.stages"):
         prepare_config(make_cfg(*FAST[:-1], "total_frames=1300", changed + "",
                                 f"resume={tmp_run}"))
+
+
+def test_resume_at_a_stage_boundary_moves_on_to_the_next_stage(tmp_run):
+    """Stopped right after aggregation's end (its checkpoint: 2 policies, all-actor
+    optimiser), the run continues into expand (3 policies) and refine."""
+    cut = STAGES.split(", {name: exp")[0] + "]"
+    train_in_process(make_cfg(*FAST[:-1], "total_frames=600", cut), tmp_run)
+    cfg = prepare_config(make_cfg(*FAST, f"resume={tmp_run}"))
+    run = train_in_process(cfg, tmp_run)
+    assert run.frames == 1000 and len(run.modules["actor"].module.units) == 3
+    ms = pd.read_csv(tmp_run / "milestones.csv")
+    assert ms.milestone.tolist() == ["00_p0", "01_p1", "02_agg", "03_exp", "04_ref"]

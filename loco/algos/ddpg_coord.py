@@ -161,7 +161,9 @@ def train(cfg: DictConfig, run: Run) -> None:
     a = cfg.algo
     stages = check_stages(cfg)
     bounds = stage_bounds(stages)
-    start = next(i for i in range(len(stages)) if run.frames < bounds[i + 1]) \
+    # the stage the checkpoint was taken in: one stopped at a stage's end (its checkpoint has
+    # that stage's modules and optimisers) re-enters it there and moves on from it
+    start = next(i for i in range(len(stages)) if run.frames <= bounds[i + 1]) \
         if run.frames < bounds[-1] else len(stages)
     env = run.make_env()
     obs_dim = int(env.observation_spec["observation"].shape[-1])
@@ -203,6 +205,9 @@ def train(cfg: DictConfig, run: Run) -> None:
         modules = {"actor": actor_td, "critic": critic, "explore": explore, "loss": loss}
         run.track(modules, optims, actor_td, buffer)
         run.extra["stage"] = s
+        if run.frames >= bounds[s + 1]:  # re-entered at its end: done, milestone written
+            prev_loss = loss
+            continue
         _run_stage(cfg, run, st, s, bounds[s + 1], loss, target, optims, explore, buffer, best)
         sync_critic_module(loss, critic)
         prev_loss = loss
