@@ -28,11 +28,12 @@ OUT = ROOT / "benchmarks" / "results"
 CONDITIONS = {"no_imu": "walk", "imu": "walk_imu"}
 
 
-def launch(condition: str, seed: int, workdir: Path, extra: list[str]) -> subprocess.Popen:
+def launch(condition: str, seed: int, workdir: Path, extra: list[str],
+           eval_every: int = 0) -> subprocess.Popen:
     run_dir = workdir / f"{condition}_seed{seed}"
     cmd = [sys.executable, "-m", "loco.train", "+algo=sac_vec", f"env={CONDITIONS[condition]}",
            "env.difficulty=1", "env.obs_exclude=[v_tgt]", f"seed={seed}",
-           "total_frames=100000000", "eval_every=0",
+           "total_frames=100000000", f"eval_every={eval_every}",
            "checkpoint_every=20000", "progress=false", f"hydra.run.dir={run_dir}", *extra]
     if (run_dir / "checkpoints" / "last.pt").is_file():  # a later call continues the run
         cmd.append(f"resume={run_dir}")
@@ -101,13 +102,17 @@ def main() -> None:
                         help="results file stem in benchmarks/results/")
     parser.add_argument("--summary-only", action="store_true",
                         help="only rewrite the results from the run folders")
+    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS),
+                        choices=list(CONDITIONS))
+    parser.add_argument("--eval-every", type=int, default=0,
+                        help="frames between deterministic evaluations (0: none)")
     parser.add_argument("extra", nargs="*", help="extra Hydra overrides for both conditions")
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
     OUT.mkdir(parents=True, exist_ok=True)
-    runs = [(c, s) for s in args.seeds for c in CONDITIONS]
+    runs = [(c, s) for s in args.seeds for c in args.conditions]
     if not args.summary_only:
-        procs = [launch(c, s, args.workdir, args.extra) for c, s in runs]
+        procs = [launch(c, s, args.workdir, args.extra, args.eval_every) for c, s in runs]
         run_for(procs, args.minutes, 30,
                 lambda: summarise(args.workdir, runs, False, args.name, args.extra))
     summarise(args.workdir, runs, name=args.name, extra=args.extra)

@@ -195,3 +195,108 @@ def test_pretrained_run_with_other_terms_matches_heads(tmp_path):
                                first.modules["loss"].state_dict()[key][:, 0])
     with pytest.raises(ValueError, match="differ from this run"):
         loss.load_state_dict(first.modules["loss"].state_dict())
+
+
+def test_open_loop_prior_sets_the_gaussian_actors_action_and_std():
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from loco.models.action_prior import start_gaussian_at
+
+    spec = Bounded(0.0, 1.0, shape=(4,))
+    torch.manual_seed(0)
+    actor = tanh_normal_actor(3, spec, [16, 16])
+    target = torch.tensor([0.1, 0.9, 0.5, 0.3])
+    start_gaussian_at(actor, target, spec.space.low, spec.space.high, std=0.05)
+    td = TensorDict(observation=torch.randn(64, 3) * 3, batch_size=[64])
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        out = actor(td.clone())
+    assert (out["action"] - target).abs().max() < 0.02  # whatever the observation
+    assert (out["scale"] - 0.05).abs().max() < 0.005
+    out = actor(td.clone())  # sampled actions stay near the prior, log-probs have gradients
+    assert (out["action"] - target).abs().mean() < 0.05
+    out["action_log_prob" if "action_log_prob" in out.keys() else "sample_log_prob"].sum() \
+        .backward()
+    first = [m for m in actor.modules() if isinstance(m, torch.nn.Linear)][0]
+    assert first.weight.grad.abs().sum() > 0
+    with pytest.raises(ValueError, match="positive"):
+        start_gaussian_at(actor, target, spec.space.low, spec.space.high, std=0.0)
+    with pytest.raises(ValueError, match="3 actions"):
+        start_gaussian_at(actor, target[:3], spec.space.low, spec.space.high)
+
+
+def test_sac_vec_recipe_starts_at_the_open_loop_prior(tmp_path):
+    import json
+
+    from conftest import make_cfg, train_in_process
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from loco.envs.gym_task import load_env_config
+    from loco.envs.mujoco_batch import make_loco_env
+
+    env = make_loco_env(load_env_config("stand"), seed=0)
+    names = list(env.task.body.muscles)
+    prior = torch.linspace(0.1, 0.6, len(names))
+    path = tmp_path / "prior.json"
+    path.write_text(json.dumps({"muscles": names, "excitation": prior.tolist()}))
+    cfg = make_cfg("+algo=sac_vec", "env=stand", "progress=false", "eval_every=0",
+                   "env.num_worlds=2", "frames_per_batch=20", "total_frames=20",
+                   "buffer.batch_size=64", "algo.actor.hidden=32", "algo.critic.hidden=32",
+                   f"algo.init_excitation={path}", "algo.init_std=0.1")
+    run = train_in_process(cfg, tmp_path / "run")
+    assert run.updates == 0  # the buffer never filled a batch: the actor is as initialised
+    obs = env.reset()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        out = run.modules["actor"](obs)
+    assert (out["action"] - prior).abs().max() < 0.02
+    assert (out["scale"] - 0.1).abs().max() < 0.01
+
+
+def test_max_std_bounds_the_scale_and_the_prior_still_applies():
+    from loco.models.action_prior import start_gaussian_at
+
+    spec = Bounded(0.0, 1.0, shape=(4,))
+    torch.manual_seed(0)
+    actor = tanh_normal_actor(3, spec, [16], max_std=0.2)
+    td = TensorDict(observation=torch.randn(256, 3) * 100, batch_size=[256])
+    scale = actor(td.clone())["scale"]
+    assert scale.max() <= 0.2 and scale.min() > 0  # whatever the network outputs
+    start_gaussian_at(actor, torch.full((4,), 0.3), spec.space.low, spec.space.high, std=0.1)
+    td = TensorDict(observation=torch.randn(256, 3) * 3, batch_size=[256])
+    assert (actor(td.clone())["scale"] - 0.1).abs().max() < 0.01
+    with pytest.raises(ValueError, match="max_std"):
+        start_gaussian_at(actor, torch.full((4,), 0.3), spec.space.low, spec.space.high,
+                          std=0.5)
+
+
+def test_critic_warmup_moves_the_critic_only(tmp_path, monkeypatch):
+    from conftest import make_cfg, train_in_process
+
+    from loco.loop.run import Run
+
+    start = {}
+    track = Run.track
+
+    def recording_track(self, modules, *args, **kwargs):
+        start.update({k: copy.deepcopy(m.state_dict()) for k, m in modules.items()})
+        return track(self, modules, *args, **kwargs)
+
+    monkeypatch.setattr(Run, "track", recording_track)
+    args = ["+algo=sac_vec", "progress=false", "eval_every=0", "frames_per_batch=100",
+            "collector.init_random_frames=100", "buffer.batch_size=8", "algo.utd_ratio=0.05",
+            "algo.actor.hidden=32", "algo.critic.hidden=32", "total_frames=300",
+            "algo.critic_warmup_frames=300"]
+    run = train_in_process(make_cfg(*args), tmp_path / "run")
+    assert run.updates > 0
+    for k, v in run.modules["actor"].state_dict().items():
+        assert torch.equal(v, start["actor"][k]), f"actor {k} moved during the warmup"
+    loss_now = run.modules["loss"].state_dict()
+    assert torch.equal(loss_now["log_alpha"], start["loss"]["log_alpha"])
+    moved = [k for k, v in loss_now.items() if k.startswith("qvalue_network_params")
+             and not torch.equal(v, start["loss"][k])]
+    assert moved, "the critic trained"
+    for k, v in loss_now.items():
+        if k.startswith("actor_network_params"):
+            assert torch.equal(v, start["loss"][k]), f"loss {k} moved during the warmup"
+    run = train_in_process(make_cfg(*args[:-1]), tmp_path / "no_warmup")  # the control
+    assert any(not torch.equal(v, start["actor"][k])
+               for k, v in run.modules["actor"].state_dict().items())

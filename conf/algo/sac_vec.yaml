@@ -21,6 +21,12 @@ algo:
   entropy_head: true        # Eq. 16: the entropy bonus is its own reward coordinate
   priority_eta: 0.9
   loss_function: l2
+  critic_warmup_frames: 0   # critic-only updates for the first frames (not in paper 000)
+  init_excitation: null    # open-loop prior, not in paper 000: the actor starts emitting this
+                           # excitation (a list, or the JSON of benchmarks/stand_open_loop.py)
+  init_std: null           # with it: the initial pre-squash std (null: the network's, ~1)
   pretrained: null          # run dir: start from its actor/critic, heads matched by term name
-  actor: {hidden: 256, depth: 4, activation: elu, layer_norm: true, residual: true}
+  # max_std: a number bounds the pre-squash std (not in paper 000; see loco/models/heads.py)
+  actor: {hidden: 256, depth: 4, activation: elu, layer_norm: true, residual: true,
+          max_std: null}
   critic: {hidden: 256, depth: 4, activation: relu, layer_norm: true, residual: true}

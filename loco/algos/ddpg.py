@@ -101,6 +101,19 @@ def actor_due(a: DictConfig, updates: int) -> bool:
     return updates % max(1, int(a.get("actor_delay", 1))) == 0
 
 
+def update(loss: LossModule, batch, optims: dict, run: Run, critic_only: bool = False,
+           bc_alpha: float | None = None):
+    """One DDPG step; ``critic_only`` steps the critic alone (the actor stays bitwise);
+    ``bc_alpha`` anchors the actor to the buffer's actions (`loco.objectives.bc_anchor`)."""
+    out = loss(batch)
+    if bc_alpha is not None:
+        out = anchor_actor_loss(out, loss.actor_network, batch, float(bc_alpha))
+    if critic_only:  # the actor's losses are still logged
+        optimiser_step(out.exclude("loss_actor", "loss_bc"), [optims["critic"]], run)
+        return out.detach()
+    return optimiser_step(out, optims.values(), run)
+
+
 def make_optimisers(cfg: DictConfig, loss: LossModule) -> dict[str, torch.optim.Optimizer]:
     a = cfg.algo
     return {
@@ -130,18 +143,11 @@ def train(cfg: DictConfig, run: Run) -> None:
         logs = []
         if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
             for i in range(updates_per_batch):
-                sample = buffer.sample()
-                loss_td = loss(sample)
-                if cfg.algo.get("bc_alpha") is not None:
-                    loss_td = anchor_actor_loss(loss_td, modules["actor"], sample,
-                                                float(cfg.algo.bc_alpha))
-                if actor_due(cfg.algo, run.updates + i):
-                    logs.append(optimiser_step(loss_td, optims.values(), run))
-                    target.step()  # TD3: targets move with the (delayed) actor steps
-                else:  # TD3's delayed policy update; the actor's losses are still logged
-                    optimiser_step(loss_td.exclude("loss_actor", "loss_bc"), [optims["critic"]],
-                                   run)
-                    logs.append(loss_td.detach())
+                due = actor_due(cfg.algo, run.updates + i)
+                logs.append(update(loss, buffer.sample(), optims, run, critic_only=not due,
+                                   bc_alpha=cfg.algo.get("bc_alpha")))
+                if due:  # TD3: targets move with the (delayed) actor steps
+                    target.step()
         collector.update_policy_weights_()
         run.record(batch, mean_scalars(logs), updates=len(logs), sigma=_noise_scale(explore))
     collector.shutdown()

@@ -14,16 +14,13 @@ anywhere resumes inside its stage.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import torch
 from omegaconf import DictConfig, ListConfig
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
-from torchrl.objectives import LossModule, SoftUpdate
+from torchrl.objectives import SoftUpdate
 
-from loco.algos.common import action_spec, mean_scalars, optimiser_step
+from loco.algos.common import action_spec, mean_scalars
 from loco.algos.ddpg import (
     actor_due,
     carry_twin_critics,
@@ -31,14 +28,15 @@ from loco.algos.ddpg import (
     make_exploration,
     make_loss,
     sync_critic_module,
+    update,
 )
 from loco.buffers import make_buffer
 from loco.buffers.nstep import drop_pending
 from loco.loop.milestones import milestone_report
 from loco.loop.run import Run
+from loco.models.action_prior import initial_excitation
 from loco.models.coordination import CoordinatedActor
 from loco.models.heads import q_critic
-from loco.objectives.bc_anchor import anchor_actor_loss
 
 KINDS = ("train_policy", "aggregate", "expand", "refine")
 
@@ -121,29 +119,6 @@ def trainable(actor: CoordinatedActor, st: DictConfig) -> list[nn.Parameter]:
     return params
 
 
-def initial_excitation(spec, env) -> torch.Tensor:
-    """``algo.init_excitation``: a list of values in the env's actuator order, or the path of
-    a JSON file ``{"muscles": [...], "excitation": [...]}`` (benchmarks/stand_open_loop.py
-    writes one) whose muscle names must match the body's."""
-    names = list(getattr(env, "base_env", env).task.body.muscles)
-    if isinstance(spec, str):
-        path = Path(spec)
-        if not path.is_file():
-            raise FileNotFoundError(f"algo.init_excitation={spec}: no such file (write one with "
-                                    "`python benchmarks/stand_open_loop.py`)")
-        raw = json.loads(path.read_text())
-        if list(raw.get("muscles", [])) != names:
-            raise ValueError(f"{path}: its muscles {raw.get('muscles')} are not this body's "
-                             f"actuators {names}")
-        values = raw["excitation"]
-    else:
-        values = list(spec)
-    if len(values) != len(names):
-        raise ValueError(f"algo.init_excitation has {len(values)} values; the body has "
-                         f"{len(names)} actuators {names}")
-    return torch.as_tensor(values, dtype=torch.float32)
-
-
 def start_policies_at(actor: CoordinatedActor, excitation: torch.Tensor, device) -> None:
     """Open-loop prior (not in paper 004): every policy starts out emitting ``excitation``."""
     for unit in actor.units:
@@ -218,19 +193,6 @@ def train(cfg: DictConfig, run: Run) -> None:
                          f"{s:02d}_{st.name}", run.frames)
         run.save()
     eval_env.close()
-
-
-def update(loss: LossModule, batch, optims: dict, run: Run, critic_only: bool = False,
-           bc_alpha: float | None = None):
-    """One DDPG step; ``critic_only`` steps the critic alone (the actor stays bitwise);
-    ``bc_alpha`` anchors the actor to the buffer's actions (`loco.objectives.bc_anchor`)."""
-    out = loss(batch)
-    if bc_alpha is not None:
-        out = anchor_actor_loss(out, loss.actor_network, batch, float(bc_alpha))
-    if critic_only:  # the actor's losses are still logged
-        optimiser_step(out.exclude("loss_actor", "loss_bc"), [optims["critic"]], run)
-        return out.detach()
-    return optimiser_step(out, optims.values(), run)
 
 
 def _run_stage(cfg, run, st, s, until, loss, target, optims, explore, buffer, best) -> None:

@@ -18,6 +18,7 @@ from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
 from loco.buffers import make_buffer
 from loco.loop.checkpoint import load_file
 from loco.loop.run import Run
+from loco.models.action_prior import initial_excitation, start_gaussian_at
 from loco.models.heads import q_critic, tanh_normal_actor
 from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
@@ -33,9 +34,12 @@ def reward_terms(env) -> tuple[list[str], list[float], str]:
 
 
 def _net(spec: DictConfig) -> dict:
-    return {"hidden": [int(spec.hidden)] * (int(spec.depth) - 1),
-            "activation": spec.activation, "layer_norm": bool(spec.layer_norm),
-            "residual": bool(spec.residual)}
+    net = {"hidden": [int(spec.hidden)] * (int(spec.depth) - 1),
+           "activation": spec.activation, "layer_norm": bool(spec.layer_norm),
+           "residual": bool(spec.residual)}
+    if spec.get("max_std") is not None:
+        net["max_std"] = float(spec.max_std)
+    return net
 
 
 def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
@@ -82,10 +86,16 @@ def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSAC
 def train(cfg: DictConfig, run: Run) -> None:
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
+    a = cfg.algo
+    if a.get("init_excitation") is not None and not a.get("pretrained"):
+        # open-loop prior (a resumed run's checkpoint overwrites it)
+        low, high = action_spec(env).space.low, action_spec(env).space.high
+        start_gaussian_at(modules["actor"], initial_excitation(a.init_excitation, env),
+                          low, high, std=a.get("init_std"))
     loss = make_loss(cfg, modules, env).to(run.device)
     env.close()
-    if cfg.algo.get("pretrained"):
-        load_pretrained(cfg.algo.pretrained, modules, loss)
+    if a.get("pretrained"):
+        load_pretrained(a.pretrained, modules, loss)
     fit(cfg, run, modules, loss)
 
 
@@ -109,6 +119,7 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
               eval_policy(modules), buffer)
 
     updates_per_batch = max(1, round(cfg.frames_per_batch * a.utd_ratio))
+    warmup = int(a.get("critic_warmup_frames", 0))
     random_frames = int(cfg.collector.init_random_frames)
     collector = run.collector(modules["actor"], random_frames=random_frames)
     for batch in collector:
@@ -121,7 +132,12 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
                     buffer.anneal(run.updates + len(logs))
                 sample = buffer.sample()
                 loss_td = loss(sample)
-                logs.append(optimiser_step(loss_td, optims.values(), run))
+                if run.frames < warmup:  # critic-only: the actor and alpha stay as they are
+                    optimiser_step(loss_td.exclude("loss_actor", "loss_alpha"),
+                                   [optims["critic"]], run)
+                    logs.append(loss_td.detach())
+                else:
+                    logs.append(optimiser_step(loss_td, optims.values(), run))
                 target.step()
                 if segmented:
                     buffer.update_segment_priority(sample)

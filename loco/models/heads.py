@@ -33,6 +33,23 @@ def _bounds(action_spec: TensorSpec) -> tuple[torch.Tensor, torch.Tensor]:
     return space.low, space.high
 
 
+class BoundedNormalParams(nn.Module):
+    """Split the last dim into (loc, scale) with scale = lo + (hi - lo) * sigmoid(raw): a
+    pre-squash std that cannot exceed ``hi``. Under Adam a critic flat in the action lets
+    any entropy bonus drive an unbounded std to the uniform policy within ~100 updates
+    (benchmarks/results/sac_vec_walk_prior.md); the bound keeps exploration local."""
+
+    def __init__(self, max_std: float, min_std: float = 1e-3):
+        super().__init__()
+        if not 0 < min_std < max_std:
+            raise ValueError(f"need 0 < min_std < max_std, got {min_std}, {max_std}")
+        self.lo, self.hi = float(min_std), float(max_std)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        loc, raw = x.chunk(2, -1)
+        return loc, self.lo + (self.hi - self.lo) * torch.sigmoid(raw)
+
+
 def tanh_normal_actor(
     obs_dim: int,
     action_spec: TensorSpec,
@@ -41,12 +58,13 @@ def tanh_normal_actor(
     state_independent_scale: bool = False,
     init_log_std: float = 0.0,
     obs_key: str = "observation",
+    max_std: float | None = None,
     **net: bool,
 ) -> ProbabilisticActor:
     """Squashed-Gaussian policy over the action box (SAC, PPO).
 
     With `state_independent_scale` the log-std is a free parameter (common for PPO);
-    otherwise the network outputs it (SAC).
+    otherwise the network outputs it (SAC), bounded by `max_std` (pre-squash) if given.
     """
     act_dim = action_spec.shape[-1]
     if state_independent_scale:
@@ -59,7 +77,8 @@ def tanh_normal_actor(
     else:
         net = nn.Sequential(
             mlp(obs_dim, 2 * act_dim, hidden, activation, **net),
-            NormalParamExtractor(scale_mapping="biased_softplus_1.0"),
+            NormalParamExtractor(scale_mapping="biased_softplus_1.0") if max_std is None
+            else BoundedNormalParams(float(max_std)),
         )
     low, high = _bounds(action_spec)
     return ProbabilisticActor(
