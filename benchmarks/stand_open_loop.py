@@ -83,11 +83,23 @@ def main() -> None:
     lines += ["", "Best excitation vector:", "",
               "| muscle | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|",
               "| excitation | " + " | ".join(f"{v:.2f}" for v in best) + " |"]
+    # the saved vector (full precision: the dynamics are chaotic, 4-decimal rounding once
+    # turned 428 steps into 379), replayed alone, and under rounding-sized perturbations
+    saved = [float(v) for v in best]
+    one = make_loco_env(load_env_config("stand", num_worlds=1), seed=args.seed)
+    replayed = float(standing_steps(one, np.asarray([saved]))[0])
+    rng = np.random.default_rng(args.seed)
+    jitter = np.clip(np.asarray(saved) + rng.uniform(-5e-5, 5e-5, (POP, len(saved))), 0, 1)
+    spread = standing_steps(env, jitter)
+    lines += ["", f"Replayed from the JSON in a 1-world env: {replayed:.0f} steps. With each "
+              f"value moved by up to +-5e-5 ({POP} draws): min {spread.min():.0f}, median "
+              f"{np.median(spread):.0f}, max {spread.max():.0f} steps: the open-loop pattern "
+              "is chaotic, so small changes decide when it falls."]
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "stand_open_loop.md").write_text("\n".join(lines) + "\n")
     (OUT / "stand_open_loop.json").write_text(json.dumps(
-        {"muscles": names, "excitation": [round(float(v), 4) for v in best],
-         "standing_steps": best_steps}, indent=1) + "\n")
+        {"muscles": names, "excitation": saved, "standing_steps": best_steps,
+         "replayed_steps": replayed}, indent=1) + "\n")
     print("\n".join(lines))
 
 
