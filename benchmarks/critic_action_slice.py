@@ -1,6 +1,7 @@
 """Does a sac_vec run's critic tell good excitations from bad? Q along a line of actions.
 
-On the states of one deterministic episode of the open-loop prior (`algo.init_excitation`),
+On the states of one deterministic episode of the open-loop prior (`algo.init_excitation`, or
+`results/stand_open_loop.json` for a run without one),
 evaluates the weighted value w.Q(s, a) (twin minimum, value rescaling undone, entropy head
 left out) for a = (1 - lam) * prior + lam * 0.5 (lam = 0: the prior, which stands 3.8 s;
 lam = 1: constant 0.5, which falls in 0.6 s), and for the run's own deterministic action.
@@ -22,6 +23,7 @@ from loco.imports import import_object
 from loco.models.action_prior import initial_excitation
 
 LAMBDAS = (0.0, 0.25, 0.5, 0.75, 1.0)
+DEFAULT_PRIOR = Path(__file__).resolve().parent / "results" / "stand_open_loop.json"
 
 
 def weighted_q(loss, td, action: torch.Tensor) -> torch.Tensor:
@@ -38,7 +40,7 @@ def slice_run(run: Path, checkpoint: str = "last", steps: int = 200) -> dict[str
     env = loaded.make_env(num_worlds=1)
     loss = import_object(cfg.algo.recipe).make_loss(cfg, loaded.modules, env)
     loss.load_state_dict(loaded.payload["modules"]["loss"])
-    prior = initial_excitation(cfg.algo.init_excitation, env)
+    prior = initial_excitation(cfg.algo.get("init_excitation") or str(DEFAULT_PRIOR), env)
     td, states = env.reset(), []
     for _ in range(steps):
         states.append(td.select("observation").clone())
