@@ -86,3 +86,24 @@ def test_obs_norm_stats_are_shared_through_env_state():
     worker = make_env(cfg, seed=1, env_state=state)  # as a collector process builds it
     for key, value in env_state(worker).items():
         assert (value == state[key]).all(), f"{key} differs in the worker env"
+
+
+def test_resume_may_change_only_the_stages_not_started_yet():
+    stages = [{"name": "p0", "frames": 100}, {"name": "agg", "frames": 200},
+              {"name": "ref", "frames": 100, "freeze_observers": True}]
+    old = OmegaConf.create({"algo": {"stages": stages}})
+
+    def with_stages(new):
+        return OmegaConf.create({"algo": {"stages": new}})
+
+    changed_last = stages[:2] + [{"name": "ref", "frames": 100, "freeze_observers": False}]
+    changed_first = [{"name": "p0", "frames": 150}] + stages[1:]
+    appended = stages + [{"name": "ref2", "frames": 50}]
+    for frames in (100, 250, 300):  # p0 done / inside agg / exactly at agg's end
+        assert config_diff(old, with_stages(changed_last), frames) == []
+        assert config_diff(old, with_stages(appended), frames) == []
+        assert config_diff(old, with_stages(stages[:2]), frames) == []  # ref dropped
+        assert config_diff(old, with_stages(changed_first), frames)
+    assert config_diff(old, with_stages(changed_last), 301)  # ref has started
+    assert config_diff(old, with_stages(changed_last)) and not config_diff(
+        old, with_stages(appended))  # frames unknown: appending only

@@ -65,13 +65,25 @@ def flatten(cfg: DictConfig | dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _appends(old: Any, new: Any) -> bool:
-    """`new` is the list `old` with stages added at its end."""
-    return isinstance(old, list) and isinstance(new, list) and new[: len(old)] == old
+def _stages_kept(old: Any, new: Any, frames: int | None) -> bool:
+    """`new` keeps every stage of `old` that has started by `frames` (all of them when
+    `frames` is unknown): later stages may be changed, dropped or added."""
+    if not (isinstance(old, list) and isinstance(new, list)):
+        return False
+    started, start = len(old), 0
+    if frames is not None:
+        started = 0
+        for st in old:
+            if start >= frames:
+                break
+            started, start = started + 1, start + int(st.get("frames", 0))
+    return len(new) >= started and new[:started] == old[:started]
 
 
-def config_diff(old: DictConfig | dict, new: DictConfig | dict) -> list[str]:
-    """Human-readable differences between two configs, ignoring RESUMABLE_KEYS."""
+def config_diff(old: DictConfig | dict, new: DictConfig | dict,
+                frames: int | None = None) -> list[str]:
+    """Human-readable differences between two configs, ignoring RESUMABLE_KEYS and changes
+    to `algo.stages` that have not started by `frames` (the checkpoint's)."""
 
     def keep(key: str) -> bool:
         return not any(key == k or key.startswith(k + ".") for k in RESUMABLE_KEYS)
@@ -79,16 +91,17 @@ def config_diff(old: DictConfig | dict, new: DictConfig | dict) -> list[str]:
     a, b = flatten(old), flatten(new)
     lines = []
     for key in sorted(set(a) | set(b)):
-        if key == "algo.stages" and _appends(a.get(key), b.get(key)):
-            continue  # a staged run may be continued with more stages after its last
+        if key == "algo.stages" and _stages_kept(a.get(key), b.get(key), frames):
+            continue  # a staged run may go on with other stages after the ones it has run
         if keep(key) and a.get(key, "<missing>") != b.get(key, "<missing>"):
             lines.append(f"{key}: {a.get(key, '<missing>')!r} -> {b.get(key, '<missing>')!r}")
     return lines
 
 
-def check_same_config(old: DictConfig | dict, new: DictConfig | dict, what: str) -> None:
+def check_same_config(old: DictConfig | dict, new: DictConfig | dict, what: str,
+                      frames: int | None = None) -> None:
     """Raise ConfigMismatchError naming every differing key."""
-    diff = config_diff(old, new)
+    diff = config_diff(old, new, frames)
     if diff:
         raise ConfigMismatchError(
             f"{what} was made with a different config; differing keys:\n  "
@@ -107,6 +120,14 @@ def _task_overrides() -> list[str]:
         return []
 
 
+def _checkpoint_frames(run_dir: Path) -> int | None:
+    """Frames of the run folder's last checkpoint (None without one)."""
+    from loco.loop.checkpoint import load_file
+
+    last = run_dir / "checkpoints" / "last.pt"
+    return int(load_file(last)["frames"]) if last.is_file() else None
+
+
 def prepare_config(cfg: DictConfig) -> DictConfig:
     """Return the config a run uses; on resume, the saved one (checked against overrides)."""
     if not cfg.get("resume"):
@@ -122,7 +143,7 @@ def prepare_config(cfg: DictConfig) -> DictConfig:
         )
     saved = OmegaConf.load(saved_path)
     if "algo" in cfg:
-        check_same_config(saved, cfg, f"run folder {run_dir}")
+        check_same_config(saved, cfg, f"run folder {run_dir}", _checkpoint_frames(run_dir))
         merged = cfg
     else:
         # Only the keys typed on this command line apply on top of the saved config.

@@ -76,7 +76,8 @@ class Run:
         last = run.ckpt_dir / "last.pt"
         if cfg.get("resume") and last.is_file():
             payload = ckpt.load_file(last)
-            check_same_config(OmegaConf.create(payload["config"]), cfg, f"checkpoint {last}")
+            check_same_config(OmegaConf.create(payload["config"]), cfg, f"checkpoint {last}",
+                              int(payload["frames"]))
             run._payload = payload
             run.frames, run.updates = int(payload["frames"]), int(payload["updates"])
             run.wall_time = float(payload["wall_time"])
