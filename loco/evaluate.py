@@ -11,6 +11,7 @@ by excitation (`loco.analysis.video`; headless: `MUJOCO_GL=egl`, README "Analysi
 
 from __future__ import annotations
 
+import inspect
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -67,10 +68,15 @@ def load_policy(run: str | Path, checkpoint: str = "auto", device: str = "cpu"
     if checkpoint not in ("best", "last"):
         raise ValueError(f"checkpoint={checkpoint!r}: choose best, last or auto.")
     payload = load_file(ckpt_dir / f"{checkpoint}.pt")
-    check_same_config(OmegaConf.create(payload["config"]), cfg, f"{checkpoint}.pt")
+    check_same_config(OmegaConf.create(payload["config"]), cfg, f"{checkpoint}.pt",
+                      int(payload["frames"]))
     recipe = import_object(cfg.algo.recipe)
     env = make_env(cfg.env, seed=int(cfg.seed) + 2_000_003, env_state=payload["env_state"])
-    modules = recipe.build(cfg, env)
+    stage = payload.get("extra", {}).get("stage")
+    if stage is not None and "stage" in inspect.signature(recipe.build).parameters:
+        modules = recipe.build(cfg, env, stage=int(stage))  # staged recipes: that stage's nets
+    else:
+        modules = recipe.build(cfg, env)
     env.close()
     for name, module in modules.items():
         module.load_state_dict(payload["modules"][name])

@@ -107,3 +107,11 @@ def test_resume_may_change_only_the_stages_not_started_yet():
     assert config_diff(old, with_stages(changed_last), 301)  # ref has started
     assert config_diff(old, with_stages(changed_last)) and not config_diff(
         old, with_stages(appended))  # frames unknown: appending only
+
+
+def test_keys_added_since_a_run_started_at_their_off_default_are_not_differences():
+    old = OmegaConf.create({"algo": {"lr": 1.0}})
+    assert config_diff(old, OmegaConf.create({"algo": {"lr": 1.0, "warmup": 0,
+                                                       "prior": None}})) == []
+    assert config_diff(old, OmegaConf.create({"algo": {"lr": 1.0, "warmup": 5}})) == [
+        "algo.warmup: '<missing>' -> 5"]

@@ -231,3 +231,58 @@ def test_resume_at_a_stage_boundary_moves_on_to_the_next_stage(tmp_run):
     assert run.frames == 1000 and len(run.modules["actor"].module.units) == 3
     ms = pd.read_csv(tmp_run / "milestones.csv")
     assert ms.milestone.tolist() == ["00_p0", "01_p1", "02_agg", "03_exp", "04_ref"]
+
+
+def test_a_checkpoint_at_a_stage_end_before_its_milestone_redoes_the_milestone(tmp_run):
+    """Killed between the stage's last periodic save and its milestone: the resumed run
+    writes the milestone (once) and goes on, instead of skipping it."""
+    from loco.loop.checkpoint import load_file, save_file
+
+    cut = STAGES.split(", {name: exp")[0] + "]"
+    args = [*FAST[:-1], "total_frames=600", cut]
+    train_in_process(make_cfg(*args), tmp_run)
+    last = tmp_run / "checkpoints" / "last.pt"
+    payload = load_file(last)
+    assert payload["extra"]["stages_done"] == 3
+    payload["extra"]["stages_done"] = 2  # as if saved at frame 600 before 02_agg's milestone
+    save_file(payload, last)
+    ms = pd.read_csv(tmp_run / "milestones.csv")
+    ms[ms.milestone != "02_agg"].to_csv(tmp_run / "milestones.csv", index=False)
+    run = train_in_process(prepare_config(make_cfg(*args, f"resume={tmp_run}")), tmp_run)
+    assert run.frames == 600 and run.extra["stages_done"] == 3
+    assert pd.read_csv(tmp_run / "milestones.csv").milestone.tolist() == [
+        "00_p0", "01_p1", "02_agg"]
+    # resumed again with the milestone already there: nothing is redone or duplicated
+    train_in_process(prepare_config(make_cfg(*args, f"resume={tmp_run}")), tmp_run)
+    assert pd.read_csv(tmp_run / "milestones.csv").milestone.tolist() == [
+        "00_p0", "01_p1", "02_agg"]
+
+
+def test_killed_before_a_milestone_then_resumed_with_a_changed_later_stage(tmp_run,
+                                                                          monkeypatch):
+    """A kill between aggregation's last save (frame 600) and its milestone; the resume
+    changes the not-yet-started refine stage: the milestone is redone, the run finishes with
+    the new refine, and `loco.evaluate` loads checkpoints written under either config."""
+    from loco.evaluate import evaluate_run
+
+    real = ddpg_coord.milestone_report
+
+    def killed_at_agg(*args, **kwargs):
+        if args[5] == "02_agg":
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ddpg_coord, "milestone_report", killed_at_agg)
+    with pytest.raises(KeyboardInterrupt):
+        train_in_process(make_cfg(*FAST, "checkpoint_every=600"), tmp_run)
+    monkeypatch.setattr(ddpg_coord, "milestone_report", real)
+    changed = STAGES.replace("{name: ref, kind: refine, frames: 200",
+                             "{name: ref, kind: refine, frames: 200, freeze_observers: true")
+    assert changed != STAGES
+    args = [*FAST[:-1], changed, "checkpoint_every=600", f"resume={tmp_run}"]
+    run = train_in_process(prepare_config(make_cfg(*args)), tmp_run)
+    assert run.frames == 1000
+    assert pd.read_csv(tmp_run / "milestones.csv").milestone.tolist() == [
+        "00_p0", "01_p1", "02_agg", "03_exp", "04_ref"]
+    for checkpoint in ("best", "last"):
+        assert evaluate_run(tmp_run, episodes=1, checkpoint=checkpoint)["eval_episodes"] == 1

@@ -300,3 +300,11 @@ def test_critic_warmup_moves_the_critic_only(tmp_path, monkeypatch):
     run = train_in_process(make_cfg(*args[:-1]), tmp_path / "no_warmup")  # the control
     assert any(not torch.equal(v, start["actor"][k])
                for k, v in run.modules["actor"].state_dict().items())
+
+
+def test_init_std_without_a_prior_is_refused(tmp_path):
+    from conftest import make_cfg, train_in_process
+
+    with pytest.raises(ValueError, match="init_excitation"):
+        train_in_process(make_cfg("+algo=sac_vec", "progress=false", "algo.init_std=0.1"),
+                         tmp_path / "run")

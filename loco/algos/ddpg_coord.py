@@ -138,8 +138,10 @@ def train(cfg: DictConfig, run: Run) -> None:
     bounds = stage_bounds(stages)
     # the stage the checkpoint was taken in: one stopped at a stage's end (its checkpoint has
     # that stage's modules and optimisers) re-enters it there and moves on from it
+    done = run.extra.get("stages_done")  # None: a fresh run, or one from before the marker
+    unfinished = run.frames < bounds[-1] or (done is not None and done < len(stages))
     start = next(i for i in range(len(stages)) if run.frames <= bounds[i + 1]) \
-        if run.frames < bounds[-1] else len(stages)
+        if unfinished else len(stages)
     env = run.make_env()
     obs_dim = int(env.observation_spec["observation"].shape[-1])
     modules = {k: m.to(run.device) for k, m in build(cfg, env, stage=start).items()}
@@ -150,6 +152,8 @@ def train(cfg: DictConfig, run: Run) -> None:
     env.close()
     resuming = run.frames > bounds[start]
     best = run.extra.setdefault("best", {})
+    if run.frames == 0:
+        run.extra["stages_done"] = 0  # milestones written (older checkpoints lack it)
     if run.frames == 0 and a.get("init_excitation") is not None:
         start_policies_at(actor, initial_excitation(a.init_excitation, env), run.device)
 
@@ -180,10 +184,13 @@ def train(cfg: DictConfig, run: Run) -> None:
         modules = {"actor": actor_td, "critic": critic, "explore": explore, "loss": loss}
         run.track(modules, optims, actor_td, buffer)
         run.extra["stage"] = s
-        if run.frames >= bounds[s + 1]:  # re-entered at its end: done, milestone written
+        if run.frames < bounds[s + 1]:
+            _run_stage(cfg, run, st, s, bounds[s + 1], loss, target, optims, explore, buffer,
+                       best)
+        elif run.extra.get("stages_done", s + 1) > s:  # re-entered at its end, all written
             prev_loss = loss
             continue
-        _run_stage(cfg, run, st, s, bounds[s + 1], loss, target, optims, explore, buffer, best)
+        # (a checkpoint taken at the stage's last frame but before its milestone: redo it)
         sync_critic_module(loss, critic)
         prev_loss = loss
         if st.kind == "train_policy" and str(st.policy) in best:
@@ -191,6 +198,7 @@ def train(cfg: DictConfig, run: Run) -> None:
         milestone_report(eval_env, actor_td, int(a.milestone_episodes),
                          int(cfg.env.get("max_episode_steps") or 1000), run.dir,
                          f"{s:02d}_{st.name}", run.frames)
+        run.extra["stages_done"] = s + 1
         run.save()
     eval_env.close()
 

@@ -48,10 +48,12 @@ def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
     names, _, _ = reward_terms(env)
     heads = len(names) + int(a.entropy_head)
     actor_net, critic_net = _net(a.actor), _net(a.critic)
+    actor = tanh_normal_actor(
+        obs_dim(env), spec, actor_net.pop("hidden"), actor_net.pop("activation"), **actor_net
+    )
+    actor.max_std = actor_net.get("max_std")  # read by load_pretrained
     return {
-        "actor": tanh_normal_actor(
-            obs_dim(env), spec, actor_net.pop("hidden"), actor_net.pop("activation"), **actor_net
-        ),
+        "actor": actor,
         "qvalue": q_critic(
             obs_dim(env), spec.shape[-1], critic_net.pop("hidden"), critic_net.pop("activation"),
             out_features=heads, **critic_net,
@@ -78,6 +80,12 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACL
 def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss) -> None:
     """Start from another run's actor and critic, critic heads matched by term name."""
     payload = load_file(Path(run_dir) / "checkpoints" / "last.pt")
+    theirs = payload["config"].get("algo", {}).get("actor", {}).get("max_std")
+    ours = getattr(modules["actor"], "max_std", None)
+    if theirs != ours:
+        raise ValueError(f"algo.pretrained={run_dir}: its actor was trained with "
+                         f"algo.actor.max_std={theirs}, this run has {ours}; the same std "
+                         "mapping is needed to load it (set algo.actor.max_std to match)")
     modules["actor"].load_state_dict(payload["modules"]["actor"])
     report = transfer_heads(loss, payload["modules"]["loss"])
     print(f"sac_vec: pretrained from {run_dir}: heads {report}")
@@ -87,8 +95,11 @@ def train(cfg: DictConfig, run: Run) -> None:
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     a = cfg.algo
-    if a.get("init_excitation") is not None and not a.get("pretrained"):
-        # open-loop prior (a resumed run's checkpoint overwrites it)
+    if a.get("init_std") is not None and a.get("init_excitation") is None:
+        raise ValueError("algo.init_std sets the open-loop prior's std: give "
+                         "algo.init_excitation too (a list or benchmarks/stand_open_loop.json)")
+    if a.get("init_excitation") is not None and not a.get("pretrained") and run.frames == 0:
+        # open-loop prior (not on resume: the checkpoint has the actor)
         low, high = action_spec(env).space.low, action_spec(env).space.high
         start_gaussian_at(modules["actor"], initial_excitation(a.init_excitation, env),
                           low, high, std=a.get("init_std"))

@@ -93,6 +93,8 @@ def config_diff(old: DictConfig | dict, new: DictConfig | dict,
     for key in sorted(set(a) | set(b)):
         if key == "algo.stages" and _stages_kept(a.get(key), b.get(key), frames):
             continue  # a staged run may go on with other stages after the ones it has run
+        if key not in a and b.get(key) in (None, 0, False):
+            continue  # a key added since the run started, at its off default
         if keep(key) and a.get(key, "<missing>") != b.get(key, "<missing>"):
             lines.append(f"{key}: {a.get(key, '<missing>')!r} -> {b.get(key, '<missing>')!r}")
     return lines

@@ -51,6 +51,13 @@ class CsvTable:
                 {k: _fmt(v) for k, v in row.items()}
             )
 
+    def drop_rows(self, column: str, value: Any) -> None:
+        """Remove the rows whose `column` equals `value` (as written)."""
+        rows = self.rows()
+        kept = [r for r in rows if r.get(column) != _fmt(value)]
+        if len(kept) < len(rows):
+            self._rewrite(kept)
+
     def truncate_after(self, frames: int) -> None:
         """Keep only rows whose `frames` column is <= frames."""
         if self.path.is_file():
@@ -115,6 +122,13 @@ class Metrics:
         if "csv" in self.backends:
             self.eval.append(row)
         self._scalars(row, "eval/", int(row["frames"]))
+
+    def drop_rows(self, column: str, value: Any) -> None:
+        """Remove the rows whose `column` equals `value` (as written)."""
+        rows = self.rows()
+        kept = [r for r in rows if r.get(column) != _fmt(value)]
+        if len(kept) < len(rows):
+            self._rewrite(kept)
 
     def truncate_after(self, frames: int) -> None:
         self.train.truncate_after(frames)

@@ -48,5 +48,7 @@ def milestone_report(env: EnvBase, policy: TensorDictModuleBase, episodes: int, 
            "mean_seconds": float(lengths_arr.mean()) * control_dt,
            "median_length": float(np.median(lengths_arr)), "min_length": float(lengths_arr.min()),
            "max_length": float(lengths_arr.max())}
-    CsvTable(run_dir / "milestones.csv").append(row)
+    table = CsvTable(run_dir / "milestones.csv")
+    table.drop_rows("milestone", name)  # a milestone redone after a kill replaces its row
+    table.append(row)
     return row
