@@ -28,11 +28,12 @@ def save_file(payload: dict[str, Any], path: Path) -> None:
     os.replace(tmp, path)
 
 
-def load_file(path: Path) -> dict[str, Any]:
-    """Load a checkpoint with the safe unpickler (tensors and plain containers only)."""
+def load_file(path: Path, mmap: bool = False) -> dict[str, Any]:
+    """Load a checkpoint with the safe unpickler (tensors and plain containers only);
+    ``mmap`` maps tensors lazily instead of reading them (to look at metadata only)."""
     if not Path(path).is_file():
         raise FileNotFoundError(f"no checkpoint at {path}")
-    payload = torch.load(path, map_location="cpu", weights_only=True)
+    payload = torch.load(path, map_location="cpu", weights_only=True, mmap=mmap)
     if not isinstance(payload, dict) or payload.get("loco_checkpoint") != FORMAT:
         raise ValueError(f"{path} is not a loco checkpoint (format {FORMAT}).")
     return payload

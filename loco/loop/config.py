@@ -123,11 +123,12 @@ def _task_overrides() -> list[str]:
 
 
 def _checkpoint_frames(run_dir: Path) -> int | None:
-    """Frames of the run folder's last checkpoint (None without one)."""
+    """Frames of the run folder's last checkpoint (None without one); tensors memory-mapped,
+    not read, since the run loads the checkpoint again to resume."""
     from loco.loop.checkpoint import load_file
 
     last = run_dir / "checkpoints" / "last.pt"
-    return int(load_file(last)["frames"]) if last.is_file() else None
+    return int(load_file(last, mmap=True)["frames"]) if last.is_file() else None
 
 
 def prepare_config(cfg: DictConfig) -> DictConfig:

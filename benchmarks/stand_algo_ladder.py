@@ -1,0 +1,101 @@
+"""Which part of sac_vec fails on the muscle bodies: plain TD3, plain SAC, sac_vec with
+SAC's learning rates and sac_vec with paper 000's, on Stand from scratch under one budget.
+
+TD3 with the coordinated actor stands ~1 s after 20k frames (`ddpg_coord_stand_td3*.md`)
+where sac_vec stayed at the 0.6 s fall (`sac_vec_walk_prior_summary.md`); the rungs
+between them say whether the loss (vector heads, n-step, rescaling), the replay, the
+learning rates or SAC itself is the difference. Same env (10 worlds), frames, utd 0.25 and
+~256 transitions per update for every rung.
+
+Writes `benchmarks/results/stand_algo_ladder.md` and `.csv` (eval curves).
+
+    python benchmarks/stand_algo_ladder.py [--rungs td3 sac ...] [--frames 25000] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "benchmarks" / "results"
+COMMON = ["env=stand", "env.num_worlds=10", "frames_per_batch=500", "num_threads=1",
+          "progress=false", "eval_episodes=5", "checkpoint_every=0"]
+RUNGS: dict[str, list[str]] = {
+    # TD3 (TorchRL TD3Loss), MLP actor, ddpg_coord's rates, OU noise and 5-step targets
+    "td3": ["+algo=ddpg", "algo.twin_critics=true", "algo.actor_delay=2",
+            "algo.lr_actor=1e-4", "algo.lr_critic=1e-3", "algo.utd_ratio=0.25",
+            "buffer.n_steps=5", "algo.exploration.kind=ou",
+            "algo.exploration.annealing_frames=200000"],
+    # TorchRL SACLoss, MLP 2x256, its default rates
+    "sac": ["+algo=sac", "algo.utd_ratio=0.25"],
+    # sac_vec (vector heads, entropy head, 5-step, rescaling, segment PER): 26 segments of
+    # 10 steps per update, SAC's rates, then paper 000's (3e-5 actor, 1e-4 critic)
+    "sac_vec_lr3e-4": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25",
+                       "algo.lr_actor=3e-4", "algo.lr_critic=3e-4"],
+    "sac_vec": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25"],
+}
+
+
+def run_one(rung: str, seed: int, frames: int, workdir: Path, extra: list[str]) -> Path:
+    run_dir = workdir / f"{rung}_seed{seed}"
+    ev = run_dir / "eval.csv"
+    if ev.is_file() and pd.read_csv(ev).frames.max() >= frames:
+        return run_dir
+    cmd = [sys.executable, "-m", "loco.train", *RUNGS[rung], *COMMON, f"seed={seed}",
+           f"total_frames={frames}", f"eval_every={frames // 5}",
+           f"hydra.run.dir={run_dir}", *extra]
+    if (run_dir / "checkpoints" / "last.pt").is_file():
+        cmd.append(f"resume={run_dir}")
+    subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "RL_WARNINGS": "0"},
+                   stdout=subprocess.DEVNULL)
+    return run_dir
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rungs", nargs="+", default=list(RUNGS), choices=list(RUNGS))
+    parser.add_argument("--frames", type=int, default=25_000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "stand_ladder")
+    parser.add_argument("overrides", nargs="*", help="hydra overrides for every rung")
+    args = parser.parse_args()
+    rows, curves = [], []
+    for rung in args.rungs:
+        run_dir = run_one(rung, args.seed, args.frames, args.workdir, args.overrides)
+        ev = pd.read_csv(run_dir / "eval.csv")
+        ev.insert(0, "rung", rung)
+        curves.append(ev)
+        m = pd.read_csv(run_dir / "metrics.csv")
+        ep = m.dropna(subset=["episode_length"])
+        tail = ep.episode_length.tail(10).mean()
+        rows.append(f"| {rung} | {' '.join(RUNGS[rung])} | {int(m.frames.iloc[-1])} | "
+                    f"{int(m.updates.iloc[-1])} | {m.wall_time.iloc[-1]:.0f} | "
+                    + ", ".join(f"{r.eval_length:.0f}" for r in ev.itertuples())
+                    + f" | {tail:.0f} |")
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.concat(curves).to_csv(OUT / "stand_algo_ladder.csv", index=False)
+    lines = [
+        "# sac_vec against plain TD3 and SAC on Stand, from scratch", "",
+        f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
+        f"`python benchmarks/stand_algo_ladder.py --frames {args.frames} --seed {args.seed} "
+        f"{' '.join(args.overrides)}`; common overrides: `{' '.join(COMMON)}`.",
+        "Eval: mean length (steps of 0.01 s, at most 500) of 5 deterministic episodes, at "
+        "every fifth of the budget. Training: mean length of the last 10 collector batches' "
+        "finished episodes (with exploration).", "",
+        "| rung | overrides | frames | updates | wall s | eval length per fifth | "
+        "training length, end |",
+        "|---|---|---|---|---|---|---|", *rows,
+    ]
+    (OUT / "stand_algo_ladder.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
