@@ -222,9 +222,30 @@ def test_critic_only_update_with_anchor_leaves_the_actor_bitwise():
     logs = [ddpg_coord.update(loss, transition_batch(), optims, _Run(), critic_only=True,
                               bc_alpha=2.5) for _ in range(3)]
     assert all(torch.equal(v, snap[k]) for k, v in net.state_dict().items())
-    assert {"loss_actor", "loss_bc", "loss_qvalue"} <= set(logs[0].keys())
+    assert set(logs[0].keys()) == {"loss_qvalue"}, "a critic-only step computes no actor loss"
     ddpg_coord.update(loss, transition_batch(), optims, _Run(), bc_alpha=2.5)
     assert any(not torch.equal(v, snap[k]) for k, v in net.state_dict().items())
+
+
+@pytest.mark.parametrize("twin", [False, True])
+def test_critic_only_loss_is_the_forward_critic_loss(twin):
+    from test_ddpg_coord import transition_batch
+
+    _, _, loss = coordinated_loss(twin)  # no target-policy noise: deterministic targets
+    batch = transition_batch()
+    key = "loss_qvalue" if twin else "loss_value"
+    torch.testing.assert_close(ddpg.critic_loss(loss, batch.clone())[key],
+                               loss(batch.clone())[key])
+
+
+def test_mean_scalars_averages_a_key_over_the_updates_that_log_it():
+    from loco.algos.common import mean_scalars
+
+    logs = [TensorDict(loss_qvalue=torch.tensor(1.0), loss_actor=torch.tensor(-4.0)),
+            TensorDict(loss_qvalue=torch.tensor(3.0))]
+    assert mean_scalars(logs) == {"loss_qvalue": 2.0, "loss_actor": -4.0}
+    same = [TensorDict(x=torch.tensor(1.0)), TensorDict(x=torch.tensor(2.0))]
+    assert mean_scalars(same) == {"x": 1.5}
 
 
 def test_bc_anchor_normalises_by_mean_abs_q_of_the_policy():

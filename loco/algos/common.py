@@ -48,11 +48,20 @@ def optimiser_step(
 
 
 def mean_scalars(tds: Sequence[TensorDictBase]) -> dict[str, float]:
-    """Per-key mean over updates, as python floats (one device sync per batch)."""
+    """Per-key mean over updates, as python floats (one device sync per batch); a key only
+    some updates log (e.g. the actor's loss under TD3's delay) is averaged over those."""
     if not tds:
         return {}
-    stacked = torch.stack([td.select(*scalar_keys(td)) for td in tds]).float().mean(0)
-    return {k: float(v) for k, v in stacked.items()}
+    keys = [scalar_keys(td) for td in tds]
+    if all(k == keys[0] for k in keys):
+        stacked = torch.stack([td.select(*keys[0]) for td in tds]).float().mean(0)
+        return {k: float(v) for k, v in stacked.items()}
+    names = list(dict.fromkeys(k for ks in keys for k in ks))
+    means = torch.stack([
+        torch.stack([td.get(k).float().reshape(()) for td in tds if k in td.keys()]).mean()
+        for k in names
+    ])
+    return dict(zip(names, means.tolist()))
 
 
 def scalar_keys(td: TensorDictBase) -> list[str]:

@@ -105,13 +105,23 @@ def update(loss: LossModule, batch, optims: dict, run: Run, critic_only: bool = 
            bc_alpha: float | None = None):
     """One DDPG step; ``critic_only`` steps the critic alone (the actor stays bitwise);
     ``bc_alpha`` anchors the actor to the buffer's actions (`loco.objectives.bc_anchor`)."""
+    if critic_only:  # the critic's loss alone: TD3's delayed steps skip the actor's forward
+        return optimiser_step(critic_loss(loss, batch), [optims["critic"]], run)
     out = loss(batch)
     if bc_alpha is not None:
         out = anchor_actor_loss(out, loss.actor_network, batch, float(bc_alpha))
-    if critic_only:  # the actor's losses are still logged
-        optimiser_step(out.exclude("loss_actor", "loss_bc"), [optims["critic"]], run)
-        return out.detach()
     return optimiser_step(out, optims.values(), run)
+
+
+def critic_loss(loss: LossModule, batch) -> TensorDict:
+    """`{loss_qvalue}` (TD3Loss.value_loss) or `{loss_value}` (DDPGLoss.loss_value): the
+    same critic loss as the loss's forward, without computing the actor's (~30 % of a TD3
+    update, `benchmarks/learner_throughput.py`)."""
+    if isinstance(loss, TD3Loss):
+        value, _ = loss.value_loss(batch)
+        return TensorDict({"loss_qvalue": value})
+    value, _ = loss.loss_value(batch)
+    return TensorDict({"loss_value": value})
 
 
 def make_optimisers(cfg: DictConfig, loss: LossModule) -> dict[str, torch.optim.Optimizer]:
