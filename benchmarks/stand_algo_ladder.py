@@ -40,6 +40,23 @@ RUNGS: dict[str, list[str]] = {
     "sac_vec_lr3e-4": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25",
                        "algo.lr_actor=3e-4", "algo.lr_critic=3e-4"],
     "sac_vec": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25"],
+    # the entropy bonus small against Stand's ~2 per step from the start (alpha 1 -> 0.01)
+    "sac_alpha0.01": ["+algo=sac", "algo.utd_ratio=0.25", "algo.alpha_init=0.01"],
+    "sac_vec_lr3e-4_alpha0.01": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25",
+                                 "algo.lr_actor=3e-4", "algo.lr_critic=3e-4",
+                                 "algo.alpha_init=0.01"],
+}
+# bisection from sac_vec_lr3e-4_alpha0.01 towards plain SAC, one difference at a time
+_BASE = RUNGS["sac_vec_lr3e-4_alpha0.01"]
+_MLP = [f"algo.{n}.{k}={v}" for n in ("actor", "critic")
+        for k, v in (("depth", 3), ("activation", "relu"), ("layer_norm", "false"),
+                     ("residual", "false"))]
+RUNGS |= {
+    "sac_vec_a0.01_mlp": [*_BASE, *_MLP],  # sac's 2x256 ReLU nets, no LayerNorm/residual
+    "sac_vec_a0.01_1step": [*_BASE, "algo.n_steps=1", "algo.value_rescale_eps=null",
+                            "algo.entropy_head=false"],  # sac's targets
+    "sac_vec_a0.01_plain": [*_BASE, "buffer=plain", "buffer.batch_size=256"],  # uniform replay
+    "sac_vec_a0.01_scalar": [*_BASE, "algo.vector_reward=false"],  # one head on w.r
 }
 
 

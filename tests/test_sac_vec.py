@@ -308,3 +308,34 @@ def test_init_std_without_a_prior_is_refused(tmp_path):
     with pytest.raises(ValueError, match="init_excitation"):
         train_in_process(make_cfg("+algo=sac_vec", "progress=false", "algo.init_std=0.1"),
                          tmp_path / "run")
+
+
+def test_scalar_reward_option_has_one_head_on_the_envs_weighted_reward():
+    from conftest import make_cfg
+
+    from loco.algos import sac_vec
+    from loco.envs.gym_task import load_env_config
+    from loco.envs.mujoco_batch import make_loco_env
+
+    env = make_loco_env(load_env_config("stand"), seed=0)
+    for vector, heads in ((True, len(env.reward_term_names) + 1), (False, 2)):
+        cfg = make_cfg("+algo=sac_vec", "env=stand", f"algo.vector_reward={vector}",
+                       "algo.actor.hidden=16", "algo.critic.hidden=16")
+        modules = sac_vec.build(cfg, env)
+        loss = sac_vec.make_loss(cfg, modules, env)
+        assert loss.n_heads == heads
+        assert loss.reward_key == ("reward_terms" if vector else "reward")
+    td = env.rollout(3)  # the scalar reward is the weighted term vector (Eq. 7)
+    torch.testing.assert_close(
+        td["next", "reward"],
+        td["next", "reward_terms"] @ torch.as_tensor(env.reward_weights, dtype=torch.float32)
+        .view(-1, 1), rtol=1e-5, atol=1e-5)
+    out = loss(sac_vec_batch(td))
+    assert torch.isfinite(out["loss_qvalue"])
+
+
+def sac_vec_batch(td: TensorDict) -> TensorDict:
+    """A rollout `[N, T]` as `[N, T]` segments with a full mask."""
+    td = td.clone()
+    td["mask"] = torch.ones(td.shape, dtype=torch.bool)
+    return td

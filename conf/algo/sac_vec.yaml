@@ -19,6 +19,8 @@ algo:
   n_steps: 5
   value_rescale_eps: 1.0e-3 # h(x) = sign(x)(sqrt(|x|+1)-1) + eps x; null disables
   entropy_head: true        # Eq. 16: the entropy bonus is its own reward coordinate
+  vector_reward: true       # Eq. 7-9: one Q head per reward term; false: one head on the
+                            # env's scalar reward (ablation)
   priority_eta: 0.9
   loss_function: l2
   critic_warmup_frames: 0   # critic-only updates for the first frames (not in paper 000)

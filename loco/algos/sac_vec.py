@@ -24,11 +24,13 @@ from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
 
 
-def reward_terms(env) -> tuple[list[str], list[float], str]:
-    """Term names, weights and the batch key holding the reward vector."""
+def reward_terms(env, vector: bool = True) -> tuple[list[str], list[float], str]:
+    """Term names, weights and the batch key holding the reward vector; with ``vector``
+    false (``algo.vector_reward``) the env's scalar reward w.r as one term (the ablation of
+    Eq. 7-9: one Q head, as TorchRL's SACLoss)."""
     base = getattr(env, "base_env", env)
     names = getattr(base, "reward_term_names", None)
-    if names is None:
+    if names is None or not vector:
         return ["reward"], [1.0], "reward"
     return list(names), [float(w) for w in base.reward_weights], "reward_terms"
 
@@ -45,7 +47,7 @@ def _net(spec: DictConfig) -> dict:
 def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
     """Actor and a critic with one output per reward term (+1 with the entropy head)."""
     a, spec = cfg.algo, action_spec(env)
-    names, _, _ = reward_terms(env)
+    names, _, _ = reward_terms(env, bool(a.get("vector_reward", True)))
     heads = len(names) + int(a.entropy_head)
     actor_net, critic_net = _net(a.actor), _net(a.critic)
     actor = tanh_normal_actor(
@@ -67,7 +69,7 @@ def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
 
 def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACLoss:
     a = cfg.algo
-    names, weights, key = reward_terms(env)
+    names, weights, key = reward_terms(env, bool(a.get("vector_reward", True)))
     return VectorSACLoss(
         modules["actor"], modules["qvalue"], term_names=names, weights=weights,
         entropy_head=bool(a.entropy_head), n_steps=int(a.n_steps), gamma=float(a.gamma),
