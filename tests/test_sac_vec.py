@@ -60,6 +60,39 @@ def test_one_term_equals_torchrl_sacloss():
         torch.testing.assert_close(a[key], b[key])
 
 
+def test_one_term_gradients_equal_torchrl_sacloss_and_alpha_loss_stays_off_the_actor():
+    """The summed loss (what the recipe backpropagates) gives SACLoss's gradients; the
+    temperature's loss alone gives the actor none (an attached log-prob made -log(alpha)
+    * log pi an entropy bonus of weight ~5)."""
+    actor, critic = nets()
+    torch.manual_seed(3)  # the constructors draw random numbers: same state for both
+    ref = SACLoss(copy.deepcopy(actor), copy.deepcopy(critic), loss_function="l2",
+                  alpha_init=0.01, action_spec=SPEC)
+    ref.make_value_estimator(ValueEstimators.TD0, gamma=0.9)
+    torch.manual_seed(3)
+    ours = VectorSACLoss(actor, critic, term_names=["r"], weights=[1.0], entropy_head=False,
+                         gamma=0.9, reward_key="reward", loss_function="l2", alpha_init=0.01,
+                         action_spec=SPEC)
+    td = transitions(32)
+    grads = []
+    for loss in (ref, ours):
+        torch.manual_seed(11)
+        out = loss(td.clone())
+        actor_params = list(loss.actor_network_params.flatten_keys().values())
+        from_alpha = torch.autograd.grad(out["loss_alpha"], actor_params, allow_unused=True,
+                                         retain_graph=True)
+        assert all(g is None or not g.any() for g in from_alpha), type(loss).__name__
+        params = [*actor_params, loss.log_alpha,
+                  *loss.qvalue_network_params.flatten_keys().values()]
+        total = out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"]
+        grads.append(torch.autograd.grad(total, params, allow_unused=True))
+    for g_ref, g_ours in zip(*grads):
+        if g_ref is None:
+            assert g_ours is None or not g_ours.any()
+        else:
+            torch.testing.assert_close(g_ref, g_ours)
+
+
 def test_nstep_target_on_hand_made_segment():
     # one segment of 4 valid steps + 1 padding; 2 heads; gamma 0.5, n = 2
     r = torch.tensor([[1.0, 2, 3, 4, 99]]).unsqueeze(-1).repeat(1, 1, 2)

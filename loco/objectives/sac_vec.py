@@ -165,7 +165,9 @@ class VectorSACLoss(SACLoss):
             value = value + q[:, -1]
         log_prob = log_prob.reshape(-1)
         loss_actor = ((self._alpha * log_prob - value).view(B, L) * step_w).sum() / norm
-        loss_alpha = (self._alpha_loss(log_prob).view(B, L) * step_w).sum() / norm
+        # detached, as in SACLoss: the temperature's loss must not reach the actor (with it
+        # attached, -log(alpha) * log pi pushed the actor to maximum entropy, |log alpha| ~ 5)
+        loss_alpha = (self._alpha_loss(log_prob.detach()).view(B, L) * step_w).sum() / norm
 
         out = {
             "loss_actor": loss_actor,
