@@ -54,3 +54,36 @@ def test_sigkill_then_resume(tmp_path):
     ev = loco_cli("loco.evaluate", f"run={run_dir}", "episodes=1")
     assert ev.returncode == 0, ev.stderr[-3000:]
     assert "eval_return=" in ev.stdout
+
+
+def test_sigterm_saves_at_a_batch_boundary_then_resumes(tmp_path):
+    """A scheduler's SIGTERM (`kill <pid>`) stops after the current batch with a checkpoint of
+    exactly the frames logged, between periodic checkpoints; the run then resumes."""
+    run_dir = tmp_path / "run"
+    args = [a for a in ARGS if not a.startswith("checkpoint_every")] + ["checkpoint_every=0"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "loco.train", *args, f"hydra.run.dir={run_dir}"],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    metrics_csv = run_dir / "metrics.csv"
+    deadline = time.time() + 240
+    try:
+        while time.time() < deadline and proc.poll() is None:
+            if metrics_csv.is_file() and len(metrics_csv.read_text().splitlines()) > 6:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None, f"run ended before the signal: {proc.stderr.read()}"
+        os.kill(proc.pid, signal.SIGTERM)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode != 0 and "interrupted at frame" in out
+    stopped_at = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)["frames"]
+    assert 500 <= stopped_at < 3000  # checkpoint_every=0: only the stop wrote it
+    assert pd.read_csv(metrics_csv).frames.iloc[-1] == stopped_at
+
+    done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert pd.read_csv(metrics_csv).frames.tolist() == list(range(100, 3001, 100))

@@ -10,6 +10,8 @@ from __future__ import annotations
 import functools
 import math
 import random
+import signal
+import threading
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -64,6 +66,7 @@ class Run:
     _eval_env: EnvBase | None = None
     _recent_return: float = math.nan
     _clock: float = field(default_factory=time.perf_counter)
+    stop_requested: bool = False  # set by SIGTERM: stop (and save) at the next batch's end
 
     # ---- setup -------------------------------------------------------------------------
     @classmethod
@@ -195,6 +198,8 @@ class Run:
         if _crossed(before, self.frames, every_ckpt) or self.done:
             self.save()
         self._clock = time.perf_counter()  # eval/checkpoint time is not counted as fps
+        if self.stop_requested:  # between batches: modules, optimisers and counters agree
+            raise StopRequested(f"SIGTERM at frame {self.frames}")
         return result
 
     def _progress(self, row: Mapping[str, Any]) -> None:
@@ -296,19 +301,31 @@ def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -
     return out
 
 
+class StopRequested(KeyboardInterrupt):
+    """Raised by `Run.record` after a SIGTERM (a scheduler's pre-emption, `kill <pid>`)."""
+
+
 def run_recipe(cfg: DictConfig) -> Run:
-    """Open the run folder Hydra chose and hand it to `algo.recipe`'s `train(cfg, run)`."""
+    """Open the run folder Hydra chose and hand it to `algo.recipe`'s `train(cfg, run)`.
+
+    Ctrl-C saves a checkpoint where it lands; SIGTERM lets the current batch finish first."""
     from hydra.core.hydra_config import HydraConfig
 
     recipe = import_object(cfg.algo.recipe)
     run = Run.open(cfg, Path(HydraConfig.get().runtime.output_dir))
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM,
+                                 lambda *_: setattr(run, "stop_requested", True))
     try:
         recipe.train(cfg, run)
     except KeyboardInterrupt:
         path = run.save()
         print(f"\ninterrupted at frame {run.frames}; checkpoint {path}; continue with "
-              f"`python -m loco.train resume={run.dir}`")
+              f"`python -m loco.train resume={run.dir}`", flush=True)
         raise
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         run.close()
     return run
