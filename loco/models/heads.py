@@ -35,9 +35,9 @@ def _bounds(action_spec: TensorSpec) -> tuple[torch.Tensor, torch.Tensor]:
 
 class BoundedNormalParams(nn.Module):
     """Split the last dim into (loc, scale) with scale = lo + (hi - lo) * sigmoid(raw): a
-    pre-squash std that cannot exceed ``hi``. Under Adam a critic flat in the action lets
-    any entropy bonus drive an unbounded std to the uniform policy within ~100 updates
-    (benchmarks/results/sac_vec_walk_prior.md); the bound keeps exploration local."""
+    pre-squash std that cannot exceed ``hi``, to keep exploration local around an initial
+    action (added while a sac_vec bug drove every actor to the uniform policy:
+    benchmarks/results/stand_algo_ladder.md)."""
 
     def __init__(self, max_std: float, min_std: float = 1e-3):
         super().__init__()
