@@ -41,16 +41,23 @@ def nets(heads: int = 1, seed: int = 0):
     return tanh_normal_actor(3, SPEC, [16]), q_critic(3, 2, [16], out_features=heads)
 
 
-def test_one_term_equals_torchrl_sacloss():
+def sacloss_pair(alpha_init: float) -> tuple[SACLoss, VectorSACLoss]:
+    """TorchRL's SACLoss and a one-term VectorSACLoss on equal networks; the constructors
+    draw random numbers, so both start from the same generator state."""
     actor, critic = nets()
     torch.manual_seed(3)
     ref = SACLoss(copy.deepcopy(actor), copy.deepcopy(critic), loss_function="l2",
-                  alpha_init=0.7, action_spec=SPEC)
+                  alpha_init=alpha_init, action_spec=SPEC)
     ref.make_value_estimator(ValueEstimators.TD0, gamma=0.9)
     torch.manual_seed(3)
     ours = VectorSACLoss(actor, critic, term_names=["r"], weights=[1.0], entropy_head=False,
-                         gamma=0.9, reward_key="reward", loss_function="l2", alpha_init=0.7,
-                         action_spec=SPEC)
+                         gamma=0.9, reward_key="reward", loss_function="l2",
+                         alpha_init=alpha_init, action_spec=SPEC)
+    return ref, ours
+
+
+def test_one_term_equals_torchrl_sacloss():
+    ref, ours = sacloss_pair(0.7)
     td = transitions(32)
     torch.manual_seed(11)
     a = ref(td.clone())
@@ -64,15 +71,7 @@ def test_one_term_gradients_equal_torchrl_sacloss_and_alpha_loss_stays_off_the_a
     """The summed loss (what the recipe backpropagates) gives SACLoss's gradients; the
     temperature's loss alone gives the actor none (an attached log-prob made -log(alpha)
     * log pi an entropy bonus of weight ~5)."""
-    actor, critic = nets()
-    torch.manual_seed(3)  # the constructors draw random numbers: same state for both
-    ref = SACLoss(copy.deepcopy(actor), copy.deepcopy(critic), loss_function="l2",
-                  alpha_init=0.01, action_spec=SPEC)
-    ref.make_value_estimator(ValueEstimators.TD0, gamma=0.9)
-    torch.manual_seed(3)
-    ours = VectorSACLoss(actor, critic, term_names=["r"], weights=[1.0], entropy_head=False,
-                         gamma=0.9, reward_key="reward", loss_function="l2", alpha_init=0.01,
-                         action_spec=SPEC)
+    ref, ours = sacloss_pair(0.01)
     td = transitions(32)
     grads = []
     for loss in (ref, ours):
