@@ -4,7 +4,9 @@ reward terms, same budget and seeds, run side by side (one core each).
 Each condition is `python -m loco.train +algo=sac_vec env=<walk|walk_imu> ...`; at the wall
 time budget the runs get SIGINT (they checkpoint and stop). Writes
 `benchmarks/results/sac_vec_walk.csv` (every metrics row of every run) and
-`sac_vec_walk.md` (return vs frames and wall time; mean |IMU deviation| per step).
+`sac_vec_walk.md` (return vs frames and wall time; mean |IMU deviation| per step), then
+paper 000 Fig. 6-8 from each run's last checkpoint (`results/figures/<name>_*.png`: return
+and length curves, the pelvis path, the IMU against the participant with RMSE).
 The policy and critic see the 97-value body state without the target field, as paper 000's
 first stage (section 3: inputs 97 / 119; the field comes in with distillation):
 `env.obs_exclude=[v_tgt]` (override it among the extra arguments to change that).
@@ -93,6 +95,47 @@ def summarise(workdir: Path, runs: list[tuple[str, int]], echo: bool = True,
         print("\n".join(lines))
 
 
+def figures(workdir: Path, runs: list[tuple[str, int]], name: str) -> list[str]:
+    """Paper 000 Fig. 6-8 for the runs' last checkpoints: return vs frames and wall time,
+    the pelvis path of one deterministic episode and its IMU roll/pitch/yaw against the
+    participant (RMSE over the first 5 s), to `results/figures/<name>_*.png`; returns the
+    Markdown lines with the path and RMSE tables."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from loco.analysis import gait, plots
+    from loco.analysis.rollout import load_rollout, record_rollout
+    from loco.analysis.runs import load_metrics
+
+    fig_dir = OUT / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    dirs = {f"{c} seed {s}": workdir / f"{c}_seed{s}" for c, s in runs
+            if (workdir / f"{c}_seed{s}" / "checkpoints" / "last.pt").is_file()}
+    if not dirs:
+        return ["(no checkpoints: no figures)"]
+    metrics = pd.concat([load_metrics(d).assign(run=label) for label, d in dirs.items()])
+    plots.learning_curves(metrics, "episode_return", by="run",
+                          save=fig_dir / f"{name}_return.png")
+    plots.learning_curves(metrics, "episode_length", by="run",
+                          save=fig_dir / f"{name}_length.png")
+    rolls = {label: load_rollout(record_rollout(d, name="figures", checkpoint="last"), "figures")
+             for label, d in dirs.items()}
+    gait.pelvis_path(rolls, save=fig_dir / f"{name}_path.png")
+    gait.imu_tracking(rolls, save=fig_dir / f"{name}_imu.png")
+    paths, imu = gait.path_table(rolls), gait.imu_table(rolls)
+    lines = ["", f"Figures (`results/figures/{name}_{{return,length,path,imu}}.png`): "
+             "Fig. 6 return and episode length vs frames and wall time; Fig. 7 pelvis path "
+             "and Fig. 8 pelvis IMU vs the participant, one deterministic episode of each "
+             "run's last checkpoint:", "",
+             "| run | steps | forward m | max abs lateral m | to target m | RMSE roll / pitch / "
+             "yaw deg (first 5 s) |", "|---|---|---|---|---|---|"]
+    for p, i in zip(paths.itertuples(), imu.itertuples()):
+        lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
+                     f"{p.to_target_m:.2f} | {i.rmse_roll_deg:.1f} / {i.rmse_pitch_deg:.1f} / "
+                     f"{i.rmse_yaw_deg:.1f} |")
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--minutes", type=float, default=30)
@@ -106,6 +149,8 @@ def main() -> None:
                         choices=list(CONDITIONS))
     parser.add_argument("--eval-every", type=int, default=0,
                         help="frames between deterministic evaluations (0: none)")
+    parser.add_argument("--no-figures", action="store_true",
+                        help="skip the Fig. 6-8 rollouts and plots after the runs")
     parser.add_argument("extra", nargs="*", help="extra Hydra overrides for both conditions")
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
@@ -116,6 +161,11 @@ def main() -> None:
         run_for(procs, args.minutes, 30,
                 lambda: summarise(args.workdir, runs, False, args.name, args.extra))
     summarise(args.workdir, runs, name=args.name, extra=args.extra)
+    if not args.no_figures:
+        lines = figures(args.workdir, runs, args.name)
+        with (OUT / f"{args.name}.md").open("a") as f:
+            f.write("\n".join(lines) + "\n")
+        print("\n".join(lines))
 
 
 if __name__ == "__main__":
