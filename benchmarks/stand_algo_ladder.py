@@ -40,6 +40,9 @@ RUNGS: dict[str, list[str]] = {
     "sac_vec_lr3e-4": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25",
                        "algo.lr_actor=3e-4", "algo.lr_critic=3e-4"],
     "sac_vec": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25"],
+    # paper 000's rates (3e-5 actor, 1e-4 critic) with the small initial alpha
+    "sac_vec_alpha0.01": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25",
+                          "algo.alpha_init=0.01"],
     # the entropy bonus small against Stand's ~2 per step from the start (alpha 1 -> 0.01)
     "sac_alpha0.01": ["+algo=sac", "algo.utd_ratio=0.25", "algo.alpha_init=0.01"],
     "sac_vec_lr3e-4_alpha0.01": ["+algo=sac_vec", "buffer.batch_size=26", "algo.utd_ratio=0.25",
