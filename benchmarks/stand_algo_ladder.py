@@ -63,12 +63,14 @@ RUNGS |= {
 }
 
 
-def run_one(rung: str, seed: int, frames: int, workdir: Path, extra: list[str]) -> Path:
+def run_one(rung: str, seed: int, frames: int, workdir: Path, extra: list[str],
+            rungs: dict[str, list[str]] = RUNGS, common: list[str] = COMMON) -> Path:
+    """Train one rung to `frames` (resuming a stopped run) with 5 evaluations on the way."""
     run_dir = workdir / f"{rung}_seed{seed}"
     ev = run_dir / "eval.csv"
     if ev.is_file() and pd.read_csv(ev).frames.max() >= frames:
         return run_dir
-    cmd = [sys.executable, "-m", "loco.train", *RUNGS[rung], *COMMON, f"seed={seed}",
+    cmd = [sys.executable, "-m", "loco.train", *rungs[rung], *common, f"seed={seed}",
            f"total_frames={frames}", f"eval_every={frames // 5}",
            f"hydra.run.dir={run_dir}", *extra]
     if (run_dir / "checkpoints" / "last.pt").is_file():
@@ -76,6 +78,21 @@ def run_one(rung: str, seed: int, frames: int, workdir: Path, extra: list[str]) 
     subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "RL_WARNINGS": "0"},
                    stdout=subprocess.DEVNULL)
     return run_dir
+
+
+def rung_row(rung: str, overrides: list[str], run_dir: Path) -> tuple[str, pd.DataFrame]:
+    """The table row (frames, updates, wall time, eval lengths, end training length) and the
+    eval curve of a finished rung."""
+    ev = pd.read_csv(run_dir / "eval.csv")
+    ev.insert(0, "rung", rung)
+    m = pd.read_csv(run_dir / "metrics.csv")
+    ep = m.dropna(subset=["episode_length"])
+    tail = ep.episode_length.tail(10).mean()
+    row = (f"| {rung} | {' '.join(overrides)} | {int(m.frames.iloc[-1])} | "
+           f"{int(m.updates.iloc[-1])} | {m.wall_time.iloc[-1]:.0f} | "
+           + ", ".join(f"{r.eval_length:.0f}" for r in ev.itertuples())
+           + f" | {tail:.0f} |")
+    return row, ev
 
 
 def main() -> None:
@@ -89,16 +106,9 @@ def main() -> None:
     rows, curves = [], []
     for rung in args.rungs:
         run_dir = run_one(rung, args.seed, args.frames, args.workdir, args.overrides)
-        ev = pd.read_csv(run_dir / "eval.csv")
-        ev.insert(0, "rung", rung)
+        row, ev = rung_row(rung, RUNGS[rung], run_dir)
+        rows.append(row)
         curves.append(ev)
-        m = pd.read_csv(run_dir / "metrics.csv")
-        ep = m.dropna(subset=["episode_length"])
-        tail = ep.episode_length.tail(10).mean()
-        rows.append(f"| {rung} | {' '.join(RUNGS[rung])} | {int(m.frames.iloc[-1])} | "
-                    f"{int(m.updates.iloc[-1])} | {m.wall_time.iloc[-1]:.0f} | "
-                    + ", ".join(f"{r.eval_length:.0f}" for r in ev.itertuples())
-                    + f" | {tail:.0f} |")
     OUT.mkdir(parents=True, exist_ok=True)
     pd.concat(curves).to_csv(OUT / "stand_algo_ladder.csv", index=False)
     lines = [

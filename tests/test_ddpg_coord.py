@@ -65,6 +65,24 @@ def test_expanded_policy_starts_as_a_copy():
     assert net.units[2].policy is not net.units[0].policy
 
 
+def test_widened_expansion_keeps_the_actor_output_and_the_other_weights():
+    net, g = actor(2), groups()
+    with torch.no_grad():  # make the two policies and the mixing differ
+        for p in net.parameters():
+            p.add_(0.3 * torch.randn_like(p))
+    before, w_before = net(*g), net.weights(*g)
+    net.add_unit(copy_from=1, widen=True)
+    w = net.weights(*g)
+    assert w.shape == (6, 5, 3)
+    torch.testing.assert_close(net(*g), before, rtol=0, atol=1e-6)
+    torch.testing.assert_close(w[..., 0], w_before[..., 0], rtol=0, atol=1e-6)
+    torch.testing.assert_close(w[..., 1], w_before[..., 1] / 2, rtol=0, atol=1e-6)
+    torch.testing.assert_close(w[..., 2], w_before[..., 1] / 2, rtol=0, atol=1e-6)
+    widened = net(*g)
+    net.add_unit(copy_from=0)  # the default rebuilds the coordinator: the output moves
+    assert not torch.allclose(net(*g), widened, atol=1e-3)
+
+
 def test_refine_stage_keeps_policies_frozen_bitwise():
     from tensordict.nn import TensorDictModule
 
@@ -140,6 +158,12 @@ def test_resume_inside_a_stage(tmp_run, monkeypatch):
 def test_stage_frames_must_add_up():
     cfg = make_cfg(*FAST[:-1], "total_frames=900", STAGES)
     with pytest.raises(ValueError, match="add up to 1000"):
+        ddpg_coord.check_stages(cfg)
+
+
+def test_an_unknown_expansion_coordinator_is_named():
+    cfg = make_cfg(*FAST[:-1], STAGES.replace("copy_from: 0", "copy_from: 0, coordinator: keep"))
+    with pytest.raises(ValueError, match="coordinator='keep'.*widen"):
         ddpg_coord.check_stages(cfg)
 
 

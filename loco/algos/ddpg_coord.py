@@ -5,7 +5,8 @@
 - `train_policy` (policy k alone, fresh critic and buffer; the best-evaluated state of the
   policy is kept at the end of the stage),
 - `aggregate` (all policies + a new coordination network, fresh critic and buffer),
-- `expand` (a new policy copied from policy `copy_from`, coordinator rebuilt for K+1),
+- `expand` (a new policy copied from policy `copy_from`, coordinator rebuilt for K+1, or
+  with `coordinator: widen` grown so that the actor's output is unchanged),
 - `refine` (policies frozen, and their mini-observers with `freeze_observers`; only the
   coordinator and the critic train).
 Every stage ends with a milestone evaluation (35 test episodes by default). A run stopped
@@ -56,6 +57,9 @@ def check_stages(cfg: DictConfig) -> list[DictConfig]:
     for i, st in enumerate(stages):
         if st.kind not in KINDS:
             raise ValueError(f"algo.stages[{i}].kind={st.kind!r}: choose one of {KINDS}.")
+        if st.kind == "expand" and st.get("coordinator", "rebuild") not in ("rebuild", "widen"):
+            raise ValueError(f"algo.stages[{i}].coordinator={st.coordinator!r}: choose rebuild "
+                             "(a fresh coordinator) or widen (the actor's output unchanged).")
         if int(st.frames) % int(cfg.frames_per_batch):
             raise ValueError(f"algo.stages[{i}].frames={st.frames} is not a multiple of "
                              f"frames_per_batch={cfg.frames_per_batch}.")
@@ -164,7 +168,7 @@ def train(cfg: DictConfig, run: Run) -> None:
         critic_reset = st.kind == "train_policy" or st.get("reset_critic", st.kind == "aggregate")
         if fresh_stage:
             if st.kind == "expand":
-                actor.add_unit(int(st.copy_from))
+                actor.add_unit(int(st.copy_from), widen=st.get("coordinator") == "widen")
             if st.kind == "aggregate":
                 actor.reset_coordinator()
             if critic_reset:

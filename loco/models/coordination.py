@@ -14,6 +14,7 @@ stage 1 keep their encoders when aggregated; the coordinator has its own observe
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Sequence
 
 import torch
@@ -106,6 +107,11 @@ class PolicyUnit(nn.Module):
         head.weight.mul_(weight_scale)
 
 
+def _prefix(root: nn.Module, module: nn.Module) -> str:
+    """The state-dict prefix of `module` inside `root` (with the trailing dot)."""
+    return next(name for name, m in root.named_modules() if m is module) + "."
+
+
 class CoordinatedActor(nn.Module):
     """K policy units mixed per actuator by a coordination network (paper 004 Figure 1)."""
 
@@ -144,13 +150,38 @@ class CoordinatedActor(nn.Module):
         actions = torch.stack([unit(*groups) for unit in self.units], -2)
         return (self._weights_kn(*groups) * actions).sum(-2)
 
-    def add_unit(self, copy_from: int) -> int:
-        """Pool expansion: a new policy starting as a copy of policy `copy_from`; the
-        coordinator is rebuilt for K + 1 policies. Returns the new policy's index."""
+    def add_unit(self, copy_from: int, widen: bool = False) -> int:
+        """Pool expansion: a new policy starting as a copy of policy `copy_from`. The
+        coordinator is rebuilt for K + 1 policies, or with `widen` grown so that the actor's
+        output does not change: the new policy's logits copy `copy_from`'s, both lowered by
+        log 2, so the two identical policies share its old weight and the others keep theirs
+        (paper 004 section 2.3: the copy "protects the previously trained policies").
+        Returns the new policy's index."""
         self.units.append(copy.deepcopy(self.units[copy_from]))
         device = next(self.parameters()).device
-        self.coordinator = self._new_coordinator().to(device)
+        if widen:
+            self.coordinator = self._widened_coordinator(copy_from).to(device)
+        else:
+            self.coordinator = self._new_coordinator().to(device)
         return len(self.units) - 1
+
+    @torch.no_grad()
+    def _widened_coordinator(self, copy_from: int) -> nn.Module:
+        old = self.coordinator
+        head = [m for m in old.modules() if isinstance(m, nn.Linear)][-1]
+        new = self._new_coordinator()
+        new_linears = [m for m in new.modules() if isinstance(m, nn.Linear)]
+        # every layer but the head keeps its weights (the same shapes)
+        new.load_state_dict({k: v for k, v in old.state_dict().items()
+                             if not k.startswith(_prefix(old, head))}, strict=False)
+        n, src = self.n_actions, slice(copy_from * self.n_actions, (copy_from + 1) * self.n_actions)
+        w = torch.cat([head.weight, head.weight[src]], 0)
+        b = torch.cat([head.bias, head.bias[src]], 0)
+        b[src] -= math.log(2.0)
+        b[-n:] -= math.log(2.0)
+        new_linears[-1].weight.copy_(w)
+        new_linears[-1].bias.copy_(b)
+        return new
 
     def reset_coordinator(self) -> None:
         """A fresh coordination network (policy aggregation, section 2.3 stage 2)."""

@@ -1,0 +1,104 @@
+"""Why sac_vec does not learn to stay up on Walk when it does on Stand: the reward, the
+value rescaling or the algorithm, one change at a time under one budget.
+
+On Stand sac_vec goes from 0.6 to 1.1 s in 25k frames (`stand_algo_ladder.md`); on Walk
+(difficulty 1, paper 000's first stage without the target field) both reward conditions
+stayed at the ~0.6 s fall for 200k frames (`sac_vec_walk_fixed.md`). Walk's survival
+signal is osim-rl's 0.1 per step; with the Eq. 10-15 terms at weight 1 the per-step reward
+of the falling body is about -5, so under those weights falling early *is* the
+return-maximising behaviour. The rungs: L2M terms as configured, with alive 1 (Stand's
+scale), without value rescaling, TD3 on the same reward (the algorithm reference), the
+shaping terms without and with a survival weight that makes a step alive worth more than
+its costs, and the IMU vector with that weight.
+
+Writes `benchmarks/results/walk_survival.md` and `.csv` (eval curves), plus the per-step
+weighted reward of the first episodes (the initial policy's falls) for each rung.
+
+    python benchmarks/walk_survival.py [--rungs l2m l2m_alive1 ...] [--frames 40000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+from pathlib import Path
+
+import pandas as pd
+from stand_algo_ladder import OUT, ROOT, run_one, rung_row
+
+_IMU = ("imu_roll", "imu_pitch", "imu_yaw")
+COMMON = ["env.difficulty=1", "env.obs_exclude=[v_tgt]", "env.num_worlds=4",
+          "frames_per_batch=200", "num_threads=1", "progress=false", "eval_episodes=5",
+          "checkpoint_every=10000"]
+# sac_vec as in sac_vec_walk_fixed.md: SAC's rates, alpha 0.01, 64 segments of 10 steps
+SAC_VEC = ["+algo=sac_vec", "buffer.batch_size=64", "algo.utd_ratio=0.1",
+           "algo.lr_actor=3e-4", "algo.lr_critic=3e-4", "algo.alpha_init=0.01",
+           "algo.lr_alpha=3e-3"]
+NO_IMU = [f"~env.reward.terms.{t}" for t in _IMU]  # walk_imu's L2M + Eq. 11-15 terms only
+RUNGS: dict[str, list[str]] = {
+    "l2m": [*SAC_VEC, "env=walk"],
+    "l2m_alive1": [*SAC_VEC, "env=walk", "env.reward.terms.alive=1.0"],
+    "l2m_norescale": [*SAC_VEC, "env=walk", "algo.value_rescale_eps=null"],
+    # TD3 with the MLP actor, as the Stand ladder's td3 rung (~64 transitions per frame)
+    "td3_l2m": ["+algo=ddpg", "env=walk", "algo.twin_critics=true", "algo.actor_delay=2",
+                "algo.lr_actor=1e-4", "algo.lr_critic=1e-3", "algo.utd_ratio=0.25",
+                "buffer.n_steps=5", "algo.exploration.kind=ou",
+                "algo.exploration.annealing_frames=200000"],
+    "shaped": [*SAC_VEC, "env=walk_imu", *NO_IMU],
+    "shaped_alive5": [*SAC_VEC, "env=walk_imu", *NO_IMU, "env.reward.terms.alive=5.0"],
+    "imu_alive5": [*SAC_VEC, "env=walk_imu", "env.reward.terms.alive=5.0"],
+}
+
+
+def first_episodes(run_dir: Path, n: int = 20) -> str:
+    """Weighted return per step of the first `n` logged episodes (the untrained policy's
+    falls), and the largest per-term contributions: negative means dying early pays."""
+    import yaml
+
+    m = pd.read_csv(run_dir / "metrics.csv").dropna(subset=["episode_return"]).head(n)
+    weights = yaml.safe_load((run_dir / "config.yaml").read_text())["env"]["reward"]["terms"]
+    per_step = (m.episode_return / m.episode_length).mean()
+    parts = {t: w * (m[f"term_{t}"] / m.episode_length).mean()
+             for t, w in weights.items() if f"term_{t}" in m}
+    top = sorted(parts.items(), key=lambda kv: abs(kv[1]), reverse=True)[:4]
+    return f"{per_step:+.2f} ({', '.join(f'{t} {v:+.2f}' for t, v in top)})"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--rungs", nargs="+", default=list(RUNGS), choices=list(RUNGS))
+    parser.add_argument("--frames", type=int, default=40_000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "walk_survival")
+    parser.add_argument("overrides", nargs="*", help="hydra overrides for every rung")
+    args = parser.parse_args()
+    rows, curves = [], []
+    for rung in args.rungs:
+        run_dir = run_one(rung, args.seed, args.frames, args.workdir, args.overrides,
+                          RUNGS, COMMON)
+        row, ev = rung_row(rung, RUNGS[rung], run_dir)
+        rows.append(row + f" {first_episodes(run_dir)} |")
+        curves.append(ev)
+    OUT.mkdir(parents=True, exist_ok=True)
+    pd.concat(curves).to_csv(OUT / "walk_survival.csv", index=False)
+    lines = [
+        "# Staying up on Walk: reward weights, value rescaling and algorithm", "",
+        f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
+        f"`python benchmarks/walk_survival.py --frames {args.frames} --seed {args.seed} "
+        f"{' '.join(args.overrides)}`; common overrides: `{' '.join(COMMON)}`; sac_vec "
+        f"rungs: `{' '.join(SAC_VEC)}`.",
+        "Eval: mean length (steps of 0.01 s, at most 1000) of 5 deterministic episodes, at "
+        "every fifth of the budget. Training: mean length of the last 10 collector batches' "
+        "finished episodes (with exploration). Falls: weighted reward per step of the first "
+        "20 training episodes, with its four largest terms (negative: an earlier fall "
+        "returns more).", "",
+        "| rung | overrides | frames | updates | wall s | eval length per fifth | "
+        "training length, end | falls: reward per step |",
+        "|---|---|---|---|---|---|---|---|", *rows,
+    ]
+    (OUT / "walk_survival.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
