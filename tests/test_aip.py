@@ -254,6 +254,8 @@ def test_dhdp_update_matches_formula():
               "critic": torch.optim.SGD(mods["critic"].parameters(), lr=lr)}
     old_ta = [p.clone() for p in mods["target_actor"].parameters()]
     out = aip.dhdp_update(batch, mods, optims, gamma, tau, update_actor=True)
+    for p, ref_grad in zip(mods["critic"].parameters(), gc):  # the actor's loss
+        torch.testing.assert_close(p.grad, ref_grad)  # adds nothing to the critic's grads
     assert out["loss_critic"] == pytest.approx(float(loss_c.detach()), rel=1e-5)
     assert out["loss_actor"] == pytest.approx(float(loss_a.detach()), rel=1e-5)
     for a, b in zip(mods["critic"].parameters(), ref["critic"].parameters()):

@@ -220,7 +220,7 @@ def dhdp_update(batch: TensorDictBase, modules: dict[str, nn.Module],
         td = actor(batch.select("observation").clone())
         loss_actor = critic(td)["state_action_value"].mean()
         optims["actor"].zero_grad(set_to_none=True)
-        loss_actor.backward()
+        loss_actor.backward(inputs=list(actor.parameters()))  # the critic's .grad untouched
         optims["actor"].step()
         out["loss_actor"] = loss_actor.detach()
         polyak(modules["target_actor"], actor, tau)
