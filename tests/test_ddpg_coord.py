@@ -161,6 +161,24 @@ def test_stage_frames_must_add_up():
         ddpg_coord.check_stages(cfg)
 
 
+def test_a_stage_can_set_its_own_learning_rates(tmp_run, monkeypatch):
+    rates = []
+    original = Run.track
+
+    def spy(self, modules, optims, eval_policy, buffer=None):
+        rates.append((optims["actor"].param_groups[0]["lr"],
+                      optims["critic"].param_groups[0]["lr"]))
+        return original(self, modules, optims, eval_policy, buffer)
+
+    monkeypatch.setattr(Run, "track", spy)
+    stages = STAGES.replace("kind: refine, frames: 200}",
+                            "kind: refine, frames: 200, lr_actor: 1.0e-5, lr_critic: 2.0e-4}")
+    cfg = make_cfg(*FAST[:-1], stages, "algo.lr_actor=1e-4", "algo.lr_critic=1e-3",
+                   "total_frames=1000")
+    train_in_process(cfg, tmp_run)
+    assert rates == [(1e-4, 1e-3)] * 4 + [(1e-5, 2e-4)]
+
+
 def test_an_unknown_expansion_coordinator_is_named():
     cfg = make_cfg(*FAST[:-1], STAGES.replace("copy_from: 0", "copy_from: 0, coordinator: keep"))
     with pytest.raises(ValueError, match="coordinator='keep'.*widen"):

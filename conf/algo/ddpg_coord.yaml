@@ -44,7 +44,8 @@ algo:
     annealing_frames: 200000
     ou_theta: 0.15
   # section 2.3; frames must add up to total_frames (paper: 10,000 steps per policy).
-  # expand: `coordinator: widen` keeps the actor's output (default rebuild: a fresh one)
+  # expand: `coordinator: widen` keeps the actor's output (default rebuild: a fresh one);
+  # any stage: `lr_actor` / `lr_critic` override the rates above for that stage
   stages:
     - {name: policy0, kind: train_policy, policy: 0, frames: 10000, random_frames: 1000}
     - {name: policy1, kind: train_policy, policy: 1, frames: 10000, random_frames: 1000}

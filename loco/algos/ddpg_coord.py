@@ -9,6 +9,7 @@
   with `coordinator: widen` grown so that the actor's output is unchanged),
 - `refine` (policies frozen, and their mini-observers with `freeze_observers`; only the
   coordinator and the critic train).
+A stage may set its own `lr_actor` / `lr_critic` (default: the algo's).
 Every stage ends with a milestone evaluation (35 test episodes by default). A run stopped
 anywhere resumes inside its stage.
 """
@@ -180,8 +181,9 @@ def train(cfg: DictConfig, run: Run) -> None:
         if fresh_stage and not critic_reset:
             carry_twin_critics(loss, prev_loss)
         target = SoftUpdate(loss, tau=float(a.tau))
-        optims = {"actor": torch.optim.Adam(params, a.lr_actor),
-                  "critic": torch.optim.Adam(critic_params(loss), a.lr_critic)}
+        optims = {"actor": torch.optim.Adam(params, st.get("lr_actor", a.lr_actor)),
+                  "critic": torch.optim.Adam(critic_params(loss),
+                                             st.get("lr_critic", a.lr_critic))}
         reset_buffer = st.kind == "train_policy" or st.get("reset_buffer", st.kind == "aggregate")
         keep = fresh_stage and not reset_buffer and run.buffer is not None
         buffer = run.buffer if keep else make_buffer(cfg.buffer, run.device)
