@@ -9,7 +9,8 @@ of the falling body is about -5, so under those weights falling early *is* the
 return-maximising behaviour. The rungs: L2M terms as configured, with alive 1 (Stand's
 scale), without value rescaling, TD3 on the same reward (the algorithm reference), the
 shaping terms without and with a survival weight that makes a step alive worth more than
-its costs, and the IMU vector with that weight.
+its costs, the IMU vector with that weight, and Walk with paper 004's Stand score instead
+of (and beside) the L2M terms: the same body, start and fall, another reward.
 
 Writes `benchmarks/results/walk_survival.md` and `.csv` (eval curves), plus the per-step
 weighted reward of the first episodes (the initial policy's falls) for each rung.
@@ -35,6 +36,20 @@ SAC_VEC = ["+algo=sac_vec", "buffer.batch_size=64", "algo.utd_ratio=0.1",
            "algo.lr_actor=3e-4", "algo.lr_critic=3e-4", "algo.alpha_init=0.01",
            "algo.lr_alpha=3e-3"]
 NO_IMU = [f"~env.reward.terms.{t}" for t in _IMU]  # walk_imu's L2M + Eq. 11-15 terms only
+
+
+def stand_score(replace: bool) -> list[str]:
+    """Overrides putting paper 004's Stand score (conf/env/stand.yaml: alive 1 + GRF 1 -
+    normalised posture costs) on Walk, instead of (`replace`) or beside the L2M terms."""
+    import yaml
+
+    reward = yaml.safe_load((ROOT / "conf" / "env" / "stand.yaml").read_text())["reward"]
+    out = [f"~env.reward.terms.{t}" for t in ("alive", "footstep", "velocity_cost",
+                                               "effort_cost")] if replace else []
+    out += [f"+env.reward.terms.{t}={w}" for t, w in reward["terms"].items()]
+    return [*out, f"env.reward.normalise=[{','.join(reward['normalise'])}]"]
+
+
 RUNGS: dict[str, list[str]] = {
     "l2m": [*SAC_VEC, "env=walk"],
     "l2m_alive1": [*SAC_VEC, "env=walk", "env.reward.terms.alive=1.0"],
@@ -47,6 +62,9 @@ RUNGS: dict[str, list[str]] = {
     "shaped": [*SAC_VEC, "env=walk_imu", *NO_IMU],
     "shaped_alive5": [*SAC_VEC, "env=walk_imu", *NO_IMU, "env.reward.terms.alive=5.0"],
     "imu_alive5": [*SAC_VEC, "env=walk_imu", "env.reward.terms.alive=5.0"],
+    # Walk's body, start and termination with Stand's reward: is it the reward or the task?
+    "stand_score": [*SAC_VEC, "env=walk", *stand_score(replace=True)],
+    "l2m_stand_score": [*SAC_VEC, "env=walk", *stand_score(replace=False)],
 }
 
 
@@ -56,7 +74,11 @@ def first_episodes(run_dir: Path, n: int = 20) -> str:
     import yaml
 
     m = pd.read_csv(run_dir / "metrics.csv").dropna(subset=["episode_return"]).head(n)
-    weights = yaml.safe_load((run_dir / "config.yaml").read_text())["env"]["reward"]["terms"]
+    reward = yaml.safe_load((run_dir / "config.yaml").read_text())["env"]["reward"]
+    weights = dict(reward["terms"])
+    scale = sum(weights[t] for t in reward.get("normalise") or [])
+    for t in reward.get("normalise") or []:  # as loco.rewards.RewardSpec weighs them
+        weights[t] /= scale
     per_step = (m.episode_return / m.episode_length).mean()
     parts = {t: w * (m[f"term_{t}"] / m.episode_length).mean()
              for t, w in weights.items() if f"term_{t}" in m}

@@ -281,6 +281,26 @@ def test_imu_terms_read_a_reference_from_the_config():
     assert t["crossing_legs"] <= 0.0
 
 
+def test_stand_terms_on_walk_equal_the_stand_task_on_the_same_states():
+    """The Stand score as dense shaping on Walk: same body and keyframe, same actions, so
+    every stand_* term (joint change included) matches the Stand task's step by step."""
+    stand = make_loco_env(env_cfg("stand", 2), seed=0)
+    terms = dict(load_env_config("stand", num_worlds=2)["reward"]["terms"])
+    walk = make_loco_env(env_cfg("walk", 2, reward={"terms": {"alive": 0.1, **terms}}), seed=0)
+    names = walk.reward_term_names
+    idx = [names.index(n) for n in stand.reward_term_names]
+    ts, tw = stand.reset(), walk.reset()
+    torch.manual_seed(0)
+    for _ in range(5):
+        a = torch.rand(2, 22)
+        ts["action"], tw["action"] = a, a.clone()
+        ns, nw = stand.step(ts)["next"], walk.step(tw)["next"]
+        torch.testing.assert_close(nw["reward_terms"][:, idx], ns["reward_terms"])
+        ts, tw = ns, nw
+    change = stand.reward_term_names.index("stand_joint_change")
+    assert ns["reward_terms"][:, change].abs().min() > 0, "the joints moved"
+
+
 def test_imu_terms_without_reference_give_a_clear_error(monkeypatch):
     import sys
 

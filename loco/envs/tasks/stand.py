@@ -24,8 +24,20 @@ from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
 
 
-def _angles(q: dict[str, np.ndarray]) -> np.ndarray:
+def leg_joint_angles(q: dict[str, np.ndarray]) -> np.ndarray:
+    """[N, 8]: hip abduction, hip, knee, ankle of the right then the left leg (L2M signs)."""
     return np.concatenate([q["joints_r"][0], q["joints_l"][0]], 1)
+
+
+def posture(q: dict[str, np.ndarray], height0: np.ndarray, prev_angles: np.ndarray) -> dict:
+    """The state the ``stand_*`` reward terms read (see `loco.rewards.stand`), from the L2M
+    quantities `q`, the pelvis height at reset and the joint angles of the previous step;
+    shared by every task that offers those terms (Stand, and Walk as dense shaping)."""
+    ang, p = leg_joint_angles(q), q["pelvis"]
+    return dict(grf=np.concatenate([q["grf_r"], q["grf_l"]], 1), activation=q["activation"],
+                pelvis_height=p[:, 0], pelvis_height0=height0, pelvis_lin_vel=p[:, 3:6],
+                pelvis_ang_vel=p[:, 6:9], joint_angles=ang, joint_delta=ang - prev_angles,
+                pelvis_pitch=p[:, 1], pelvis_roll=p[:, 2], hip_adduction=ang[:, [0, 4]])
 
 
 class StandTask(Task):
@@ -57,21 +69,14 @@ class StandTask(Task):
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
         super().reset(sim, idx)
         q = self.l2m.compute(sim.buf)
-        self.prev_angles[idx] = _angles(q)[idx]
+        self.prev_angles[idx] = leg_joint_angles(q)[idx]
         self.height0[idx] = q["pelvis"][idx, 0]
         self.random[idx] = self.rng.uniform(-1.0, 1.0, (len(idx), 3))
 
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         q = self.l2m.compute(sim.buf)
-        ang = _angles(q)
-        p = q["pelvis"]
-        return SimpleNamespace(
-            n=self.n, q=q, action=action, grf=np.concatenate([q["grf_r"], q["grf_l"]], 1),
-            activation=q["activation"], pelvis_height=p[:, 0], pelvis_height0=self.height0,
-            pelvis_lin_vel=p[:, 3:6], pelvis_ang_vel=p[:, 6:9], joint_angles=ang,
-            joint_delta=ang - self.prev_angles, pelvis_pitch=p[:, 1], pelvis_roll=p[:, 2],
-            hip_adduction=ang[:, [0, 4]], random=self.random,
-        )
+        return SimpleNamespace(n=self.n, q=q, action=action, random=self.random,
+                               **posture(q, self.height0, self.prev_angles))
 
     def terminated(self, s: SimpleNamespace) -> np.ndarray:
         return s.pelvis_height < self.fall_height

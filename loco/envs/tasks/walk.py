@@ -29,6 +29,7 @@ from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
+from loco.envs.tasks.stand import leg_joint_angles, posture
 from loco.envs.vtgt import VTgtField
 
 CONTACT = 0.05  # fraction of body weight that counts as foot contact (osim-rl)
@@ -95,6 +96,9 @@ class WalkTask(Task):
         self.acc_t = np.zeros(n)
         self.acc_v = np.zeros((n, 2))
         self.acc_e = np.zeros(n)
+        # the Stand score terms (`stand_*`, paper 004 Eq. 1-8) as dense shaping, if listed
+        self.posture = any(t.startswith("stand_") for t in self.reward.names)
+        self.height0, self.prev_angles = np.zeros(n), np.zeros((n, 8))
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
             "r_leg": (44, lambda s: s.q["r_leg"]),
@@ -116,6 +120,8 @@ class WalkTask(Task):
         self.field.reset(idx, self._pose(q)[idx])
         self.contact[idx] = True
         self.acc_t[idx], self.acc_v[idx], self.acc_e[idx] = 0.0, 0.0, 0.0
+        self.height0[idx] = q["pelvis"][idx, 0]
+        self.prev_angles[idx] = leg_joint_angles(q)[idx]
 
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         q = self.l2m.compute(sim.buf)
@@ -136,6 +142,9 @@ class WalkTask(Task):
             rel = {}
         quat = sim.buf["sensordata"][:, self.quat_adr:self.quat_adr + 4]
         t_ref = np.minimum(self.t, len(self.imu_ref) - 1)
+        if self.posture:
+            rel |= posture(q, self.height0, self.prev_angles)
+            rel.pop("activation")
         return SimpleNamespace(
             n=self.n, q=q, pose=pose, action=action, v_body=v_body, v_tgt=v_tgt,
             v_tgt_field=self.field.local(pose), contact=contact, footstep_new=new,
@@ -157,3 +166,5 @@ class WalkTask(Task):
         self.acc_e = np.where(keep, s.step_effort, 0.0)
         self.contact = s.contact
         self.field.update(s.pose, self.control_dt)
+        if self.posture:
+            self.prev_angles[:] = s.joint_angles
