@@ -70,7 +70,7 @@ def run_one(rung: str, seed: int, frames: int, workdir: Path, extra: list[str],
     ev = run_dir / "eval.csv"
     if ev.is_file() and pd.read_csv(ev).frames.max() >= frames:
         return run_dir
-    cmd = [sys.executable, "-m", "loco.train", *rungs[rung], *common, f"seed={seed}",
+    cmd = [sys.executable, "-m", "loco.train", *common, *rungs[rung], f"seed={seed}",
            f"total_frames={frames}", f"eval_every={frames // 5}",
            f"hydra.run.dir={run_dir}", *extra]
     if (run_dir / "checkpoints" / "last.pt").is_file():

@@ -28,13 +28,18 @@ import pandas as pd
 from stand_algo_ladder import OUT, ROOT, run_one, rung_row
 
 _IMU = ("imu_roll", "imu_pitch", "imu_yaw")
-COMMON = ["env.difficulty=1", "env.obs_exclude=[v_tgt]", "env.num_worlds=4",
-          "frames_per_batch=200", "num_threads=1", "progress=false", "eval_episodes=5",
+COMMON = ["env.num_worlds=4", "frames_per_batch=200", "num_threads=1", "progress=false",
+          "eval_episodes=5",
           "checkpoint_every=10000"]
 # sac_vec as in sac_vec_walk_fixed.md: SAC's rates, alpha 0.01, 64 segments of 10 steps
 SAC_VEC = ["+algo=sac_vec", "buffer.batch_size=64", "algo.utd_ratio=0.1",
            "algo.lr_actor=3e-4", "algo.lr_critic=3e-4", "algo.alpha_init=0.01",
            "algo.lr_alpha=3e-3"]
+# paper 000's first stage: difficulty 1, the body state without the target field
+WALK = ["env=walk", "env.difficulty=1", "env.obs_exclude=[v_tgt]"]
+WALK_IMU = ["env=walk_imu", "env.difficulty=1", "env.obs_exclude=[v_tgt]"]
+LADDER_HP = ["env.num_worlds=10", "frames_per_batch=500", "buffer.batch_size=26",
+             "algo.utd_ratio=0.25"]
 NO_IMU = [f"~env.reward.terms.{t}" for t in _IMU]  # walk_imu's L2M + Eq. 11-15 terms only
 
 
@@ -51,20 +56,25 @@ def stand_score(replace: bool) -> list[str]:
 
 
 RUNGS: dict[str, list[str]] = {
-    "l2m": [*SAC_VEC, "env=walk"],
-    "l2m_alive1": [*SAC_VEC, "env=walk", "env.reward.terms.alive=1.0"],
-    "l2m_norescale": [*SAC_VEC, "env=walk", "algo.value_rescale_eps=null"],
+    "l2m": [*SAC_VEC, *WALK],
+    "l2m_alive1": [*SAC_VEC, *WALK, "env.reward.terms.alive=1.0"],
+    "l2m_norescale": [*SAC_VEC, *WALK, "algo.value_rescale_eps=null"],
     # TD3 with the MLP actor, as the Stand ladder's td3 rung (~64 transitions per frame)
-    "td3_l2m": ["+algo=ddpg", "env=walk", "algo.twin_critics=true", "algo.actor_delay=2",
+    "td3_l2m": ["+algo=ddpg", *WALK, "algo.twin_critics=true", "algo.actor_delay=2",
                 "algo.lr_actor=1e-4", "algo.lr_critic=1e-3", "algo.utd_ratio=0.25",
                 "buffer.n_steps=5", "algo.exploration.kind=ou",
                 "algo.exploration.annealing_frames=200000"],
-    "shaped": [*SAC_VEC, "env=walk_imu", *NO_IMU],
-    "shaped_alive5": [*SAC_VEC, "env=walk_imu", *NO_IMU, "env.reward.terms.alive=5.0"],
-    "imu_alive5": [*SAC_VEC, "env=walk_imu", "env.reward.terms.alive=5.0"],
+    "shaped": [*SAC_VEC, *WALK_IMU, *NO_IMU],
+    "shaped_alive5": [*SAC_VEC, *WALK_IMU, *NO_IMU, "env.reward.terms.alive=5.0"],
+    "imu_alive5": [*SAC_VEC, *WALK_IMU, "env.reward.terms.alive=5.0"],
     # Walk's body, start and termination with Stand's reward: is it the reward or the task?
-    "stand_score": [*SAC_VEC, "env=walk", *stand_score(replace=True)],
-    "l2m_stand_score": [*SAC_VEC, "env=walk", *stand_score(replace=False)],
+    "stand_score": [*SAC_VEC, *WALK, *stand_score(replace=True)],
+    "l2m_stand_score": [*SAC_VEC, *WALK, *stand_score(replace=False)],
+    # the Stand ladder's sac_vec settings (10 worlds, 26 segments, utd 0.25: 2.5x the
+    # updates per frame), on Walk with the Stand score and on Stand itself
+    "stand_score_ladder_hp": [*SAC_VEC, *WALK, *stand_score(replace=True), *LADDER_HP],
+    "stand_env": [*SAC_VEC, "env=stand"],
+    "stand_env_ladder_hp": [*SAC_VEC, "env=stand", *LADDER_HP],
 }
 
 
@@ -107,7 +117,8 @@ def main() -> None:
         "# Staying up on Walk: reward weights, value rescaling and algorithm", "",
         f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
         f"`python benchmarks/walk_survival.py --frames {args.frames} --seed {args.seed} "
-        f"{' '.join(args.overrides)}`; common overrides: `{' '.join(COMMON)}`; sac_vec "
+        f"{' '.join(args.overrides)}`; common overrides (before each rung's): "
+        f"`{' '.join(COMMON)}`; sac_vec "
         f"rungs: `{' '.join(SAC_VEC)}`.",
         "Eval: mean length (steps of 0.01 s, at most 1000) of 5 deterministic episodes, at "
         "every fifth of the budget. Training: mean length of the last 10 collector batches' "
