@@ -75,6 +75,13 @@ RUNGS: dict[str, list[str]] = {
     "stand_score_ladder_hp": [*SAC_VEC, *WALK, *stand_score(replace=True), *LADDER_HP],
     "stand_env": [*SAC_VEC, "env=stand"],
     "stand_env_ladder_hp": [*SAC_VEC, "env=stand", *LADDER_HP],
+    # Walk's L2M observation mixes scales (ankle muscle fibre velocities up to +-60 against
+    # ~0.1 rad angles; Stand's observation has no velocities): standardised (env.obs_norm)
+    "stand_score_norm": [*SAC_VEC, *WALK, *stand_score(replace=True), "env.obs_norm=true"],
+    "l2m_alive1_norm": [*SAC_VEC, *WALK, "env.reward.terms.alive=1.0", "env.obs_norm=true"],
+    "shaped_alive5_norm": [*SAC_VEC, *WALK_IMU, *NO_IMU, "env.reward.terms.alive=5.0",
+                           "env.obs_norm=true"],
+    "imu_alive5_norm": [*SAC_VEC, *WALK_IMU, "env.reward.terms.alive=5.0", "env.obs_norm=true"],
 }
 
 

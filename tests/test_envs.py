@@ -301,6 +301,29 @@ def test_stand_terms_on_walk_equal_the_stand_task_on_the_same_states():
     assert ns["reward_terms"][:, change].abs().min() > 0, "the joints moved"
 
 
+def test_obs_norm_standardises_with_fixed_task_statistics():
+    """env.obs_norm: (obs - loc) / scale with statistics of the task alone (same for any
+    world count or run seed, so workers and resumed runs agree); off: the raw L2M state."""
+    from loco.envs.obs_norm import obs_norm_stats
+
+    cfg = env_cfg("walk", 2, obs_exclude=["v_tgt"], obs_norm_steps=30)
+    raw = make_loco_env(cfg, seed=3)
+    norm = make_loco_env({**cfg, "obs_norm": True}, seed=3)
+    other = make_loco_env({**cfg, "obs_norm": True, "num_worlds": 5}, seed=9)
+    torch.testing.assert_close(other._obs_scale, norm._obs_scale, rtol=0, atol=0)
+    loc, scale = obs_norm_stats({**cfg, "num_worlds": 7})
+    assert scale.min() >= 1e-3 and scale.max() > 5, "muscle velocities have std >> 1"
+    tr, tn = raw.reset(), norm.reset()
+    for _ in range(3):
+        a = torch.rand(2, 22)
+        tr["action"], tn["action"] = a, a.clone()
+        tr, tn = raw.step(tr)["next"], norm.step(tn)["next"]
+        expect = (tr["observation"] - torch.as_tensor(loc)) / torch.as_tensor(scale)
+        torch.testing.assert_close(tn["observation"], expect.float())
+        torch.testing.assert_close(tn["obs", "pelvis"], tn["observation"][:, :9])
+    torch.testing.assert_close(tn["reward_terms"], tr["reward_terms"])
+
+
 def test_imu_terms_without_reference_give_a_clear_error(monkeypatch):
     import sys
 
@@ -327,6 +350,21 @@ def test_gymnasium_ids_share_the_task_code(env_id, name):
     np.testing.assert_allclose(obs2, nxt["observation"][0].numpy(), atol=1e-5)
     assert r == pytest.approx(float(nxt["reward"][0, 0]), abs=1e-5)
     assert info["reward_terms"].shape == (len(batched.reward_term_names),)
+
+
+def test_gymnasium_id_applies_obs_exclude_and_obs_norm_like_the_batched_env():
+    kw = dict(obs_exclude=["v_tgt"], obs_norm=True, obs_norm_steps=20)
+    env = gym.make("loco/Walk-v0", **kw)
+    obs, _ = env.reset(seed=3)
+    batched = MujocoBatchEnv(build_task(env_cfg("walk", 1, **kw)), seed=3)
+    td = batched.reset()
+    assert obs.shape == (97,)
+    np.testing.assert_allclose(obs, td["observation"][0].numpy(), atol=1e-5)
+    a = env.action_space.sample()
+    obs2 = env.step(a)[0]
+    td["action"] = torch.as_tensor(a)[None]
+    np.testing.assert_allclose(obs2, batched.step(td)["next", "observation"][0].numpy(),
+                               atol=1e-4)
 
 
 def test_gymnasium_episode_length_and_fall():

@@ -7,6 +7,8 @@ terrain: flat               # flat | uneven (paper 002 Table 2.3 terrain)
 mjcf: null                  # override the scene file (e.g. transfemoral_amputee_strong.xml)
 max_qvel: 500.0            # |qvel| above this ends a world's episode as unstable (random prosthesis commands reach ~140 rad/s)
 obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
+obs_norm: false            # standardise observations by fixed task statistics (loco.envs.obs_norm;
+                           #   +env.obs_norm_steps=N random-excitation steps, default 200)
 num_worlds: 1               # worlds stepped per env (batch_size [N]); N frames per env step
 control_dt: 0.01            # s per action
 max_episode_steps: 1000

@@ -7,6 +7,8 @@ terrain: flat               # a key of the body YAML's `mjcf:` map (flat | uneve
 mjcf: null                  # override the scene file (bring your own body)
 max_qvel: 200.0            # |qvel| above this ends a world's episode as unstable (finite blow-ups)
 obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
+obs_norm: false            # standardise observations by fixed task statistics (loco.envs.obs_norm;
+                           #   +env.obs_norm_steps=N random-excitation steps, default 200)
 num_worlds: 1               # worlds stepped per env (batch_size [N]); N frames per env step
 control_dt: 0.01            # s per action (physics substeps = control_dt / model timestep)
 max_episode_steps: 500      # 5 s

@@ -39,10 +39,16 @@ class LocoGymEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, env: str = "stand", **overrides: Any) -> None:
-        from loco.envs.mujoco_batch import build_task
+        from loco.envs.mujoco_batch import build_task, drop_groups
 
         self.cfg = load_env_config(env, **overrides)
         self.task = build_task(self.cfg, n=1)
+        drop_groups(self.task, self.cfg.get("obs_exclude") or [])
+        self._norm = None
+        if self.cfg.get("obs_norm", False):  # the batched env's statistics (loco.envs.obs_norm)
+            from loco.envs.obs_norm import obs_norm_stats
+
+            self._norm = obs_norm_stats(self.cfg)
         self.sim = BatchSim(self.task.model, 1, self.task.control_dt, self.task.fields,
                             max_qvel=float(self.task.cfg.get("max_qvel", 200.0)))
         self.reward_term_names = list(self.task.reward.names)
@@ -60,6 +66,8 @@ class LocoGymEnv(gym.Env):
             self._obs[:, start:start + size] = fn(s)
             start += size
         np.nan_to_num(self._obs, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        if self._norm is not None:
+            return ((self._obs[0] - self._norm[0]) / self._norm[1]).astype(np.float32)
         return self._obs[0].copy()
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

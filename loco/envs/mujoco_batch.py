@@ -11,7 +11,8 @@ unchanged), ``reward_terms`` [N, n_terms] (for vector-reward SAC; `reward_term_n
 `reward_weights` are attributes and in `task_config`), ``done``/``terminated``/``truncated``
 and ``("info", "unstable")``, ``step_count``, ``is_init`` (True on an episode's first step,
 what TorchRL's InitTracker gives OU exploration) and the episode sums ``episode_reward`` /
-``episode_reward_terms``. A world whose physics became unstable (NaN, MuJoCo warning)
+``episode_reward_terms``. With ``obs_norm`` the observation is standardised by fixed
+statistics of the task (`loco.envs.obs_norm`). A world whose physics became unstable (NaN, MuJoCo warning)
 ends its episode as truncated with zero reward and finite (zeroed) observations;
 `unstable_count` counts them. Worlds reset individually through TorchRL's ``"_reset"`` mask,
 or, in `step_and_maybe_reset` (what collectors call), in the same pass as the step.
@@ -83,6 +84,11 @@ class MujocoBatchEnv(EnvBase):
         self._zero_action = np.zeros((n, len(low[0])))
         self._ep_reward = torch.zeros(n, 1)
         self._ep_terms = torch.zeros(n, len(self.reward_term_names))
+        self._obs_loc = self._obs_scale = None
+        if task.cfg.get("obs_norm", False):
+            from loco.envs.obs_norm import obs_norm_stats
+
+            self._obs_loc, self._obs_scale = obs_norm_stats(task.cfg)
         self._set_seed(seed)
 
     @property
@@ -100,6 +106,9 @@ class MujocoBatchEnv(EnvBase):
         for g, (_, fn) in self.task.groups.items():
             o[:, self._slices[g]] = fn(s)
         np.nan_to_num(o, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        if self._obs_loc is not None:  # env.obs_norm (loco.envs.obs_norm)
+            o -= self._obs_loc
+            o /= self._obs_scale
         return obs
 
     def _groups(self, obs: torch.Tensor) -> dict[str, torch.Tensor]:
