@@ -12,8 +12,8 @@ unchanged), ``reward_terms`` [N, n_terms] (for vector-reward SAC; `reward_term_n
 and ``("info", "unstable")``, ``step_count``, ``is_init`` (True on an episode's first step,
 what TorchRL's InitTracker gives OU exploration) and the episode sums ``episode_reward`` /
 ``episode_reward_terms``. With ``obs_norm`` the observation is standardised by fixed
-statistics of the task (`loco.envs.obs_norm`). A world whose physics became unstable (NaN, MuJoCo warning)
-ends its episode as truncated with zero reward and finite (zeroed) observations;
+statistics of the task (`loco.envs.obs_norm`). A world whose physics became unstable (NaN,
+MuJoCo warning) ends its episode as truncated with zero reward and finite (zeroed) observations;
 `unstable_count` counts them. Worlds reset individually through TorchRL's ``"_reset"`` mask,
 or, in `step_and_maybe_reset` (what collectors call), in the same pass as the step.
 """
