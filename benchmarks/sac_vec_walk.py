@@ -1,8 +1,8 @@
 """Paper 000 experiment: vector-reward SAC on Walk (difficulty 1) with and without the IMU
 reward terms, same budget and seeds, run side by side (one core each).
 
-Each condition is `python -m loco.train +algo=sac_vec env=<walk|walk_imu> ...`; at the wall
-time budget the runs get SIGINT (they checkpoint and stop). Writes
+Each condition is `python -m loco.train +algo=sac_vec env=<walk_shaped|walk_imu|walk> ...`;
+at the wall time budget the runs get SIGINT (they checkpoint and stop). Writes
 `benchmarks/results/sac_vec_walk.csv` (every metrics row of every run) and
 `sac_vec_walk.md` (return vs frames and wall time; mean |IMU deviation| per step), then
 paper 000 Fig. 6-8 from each run's last checkpoint (`results/figures/<name>_*.png`: return
@@ -27,7 +27,9 @@ from budget import run_for, start
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
-CONDITIONS = {"no_imu": "walk", "imu": "walk_imu"}
+# paper 000's comparison: the same reward vector with and without the Eq. 10 IMU terms;
+# `l2m` is the L2M2019 reward alone (session 6's `no_imu`, sac_vec_walk_fixed.md)
+CONDITIONS = {"no_imu": "walk_shaped", "imu": "walk_imu", "l2m": "walk"}
 
 
 def launch(condition: str, seed: int, workdir: Path, extra: list[str],
@@ -145,7 +147,7 @@ def main() -> None:
                         help="results file stem in benchmarks/results/")
     parser.add_argument("--summary-only", action="store_true",
                         help="only rewrite the results from the run folders")
-    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS),
+    parser.add_argument("--conditions", nargs="+", default=["no_imu", "imu"],
                         choices=list(CONDITIONS))
     parser.add_argument("--eval-every", type=int, default=0,
                         help="frames between deterministic evaluations (0: none)")

@@ -301,6 +301,19 @@ def test_stand_terms_on_walk_equal_the_stand_task_on_the_same_states():
     assert ns["reward_terms"][:, change].abs().min() > 0, "the joints moved"
 
 
+def test_walk_shaped_is_walk_imu_without_the_imu_terms():
+    """The two conditions of paper 000's comparison differ in the Eq. 10 terms only."""
+    shaped, imu = load_env_config("walk_shaped"), load_env_config("walk_imu")
+    assert {k for k in imu["reward"]["terms"] if k not in shaped["reward"]["terms"]} == {
+        "imu_roll", "imu_pitch", "imu_yaw"}
+    assert all(imu["reward"]["terms"][k] == w for k, w in shaped["reward"]["terms"].items())
+    drop = {"name", "reward", "imu_reference", "imu_reference_array"}
+    assert {k: v for k, v in imu.items() if k not in drop} == {
+        k: v for k, v in shaped.items() if k not in drop}
+    env = make_loco_env(env_cfg("walk_shaped", 1), seed=0)
+    assert len(env.reward_term_names) == 9
+
+
 def test_obs_norm_standardises_with_fixed_task_statistics():
     """env.obs_norm: (obs - loc) / scale with statistics of the task alone (same for any
     world count or run seed, so workers and resumed runs agree); off: the raw L2M state."""

@@ -24,6 +24,8 @@ imu_reference_array: null   # or an inline [T, 3] roll/pitch/yaw array (rad, 100
 reward:
   terms:
     alive: 0.1                  # r_env: L2M2019 (Eq. 1-2)
+    # (with these weights a falling step returns about -5, so an earlier fall returns
+    #  more: raise alive, e.g. env.reward.terms.alive=5 (benchmarks/results/walk_survival.md))
     footstep: 10.0
     velocity_cost: 1.0
     effort_cost: 1.0
