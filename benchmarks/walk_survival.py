@@ -82,6 +82,11 @@ RUNGS: dict[str, list[str]] = {
     "shaped_alive5_norm": [*SAC_VEC, *WALK_IMU, *NO_IMU, "env.reward.terms.alive=5.0",
                            "env.obs_norm=true"],
     "imu_alive5_norm": [*SAC_VEC, *WALK_IMU, "env.reward.terms.alive=5.0", "env.obs_norm=true"],
+    # the survival-positive rewards with the Stand ladder's settings
+    "l2m_alive1_ladder_hp": [*SAC_VEC, *WALK, "env.reward.terms.alive=1.0", *LADDER_HP],
+    "shaped_alive5_ladder_hp": [*SAC_VEC, *WALK_IMU, *NO_IMU, "env.reward.terms.alive=5.0",
+                                *LADDER_HP],
+    "imu_alive5_ladder_hp": [*SAC_VEC, *WALK_IMU, "env.reward.terms.alive=5.0", *LADDER_HP],
 }
 
 
