@@ -95,20 +95,35 @@ def rung_row(rung: str, overrides: list[str], run_dir: Path) -> tuple[str, pd.Da
     return row, ev
 
 
-def main() -> None:
+def ladder_parser(rungs: dict[str, list[str]], frames: int, workdir: Path
+                  ) -> argparse.ArgumentParser:
+    """The command line of a ladder script: which rungs, frames per rung, seed, run folder."""
     parser = argparse.ArgumentParser()
-    parser.add_argument("--rungs", nargs="+", default=list(RUNGS), choices=list(RUNGS))
-    parser.add_argument("--frames", type=int, default=25_000)
+    parser.add_argument("--rungs", nargs="+", default=list(rungs), choices=list(rungs))
+    parser.add_argument("--frames", type=int, default=frames)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "stand_ladder")
+    parser.add_argument("--workdir", type=Path, default=workdir)
     parser.add_argument("overrides", nargs="*", help="hydra overrides for every rung")
-    args = parser.parse_args()
+    return parser
+
+
+def run_ladder(args: argparse.Namespace, rungs: dict[str, list[str]], common: list[str],
+               suffix=None) -> tuple[list[str], list[pd.DataFrame]]:
+    """Train (or resume, or skip when finished) each chosen rung; its table rows (plus
+    `suffix(run_dir)` as a last column) and eval curves."""
     rows, curves = [], []
     for rung in args.rungs:
-        run_dir = run_one(rung, args.seed, args.frames, args.workdir, args.overrides)
-        row, ev = rung_row(rung, RUNGS[rung], run_dir)
-        rows.append(row)
+        run_dir = run_one(rung, args.seed, args.frames, args.workdir, args.overrides,
+                          rungs, common)
+        row, ev = rung_row(rung, rungs[rung], run_dir)
+        rows.append(row + (f" {suffix(run_dir)} |" if suffix else ""))
         curves.append(ev)
+    return rows, curves
+
+
+def main() -> None:
+    args = ladder_parser(RUNGS, 25_000, ROOT / "runs" / "stand_ladder").parse_args()
+    rows, curves = run_ladder(args, RUNGS, COMMON)
     OUT.mkdir(parents=True, exist_ok=True)
     pd.concat(curves).to_csv(OUT / "stand_algo_ladder.csv", index=False)
     lines = [

@@ -20,12 +20,11 @@ weighted reward of the first episodes (the initial policy's falls) for each rung
 
 from __future__ import annotations
 
-import argparse
 import platform
 from pathlib import Path
 
 import pandas as pd
-from stand_algo_ladder import OUT, ROOT, run_one, rung_row
+from stand_algo_ladder import OUT, ROOT, ladder_parser, run_ladder
 
 _IMU = ("imu_roll", "imu_pitch", "imu_yaw")
 COMMON = ["env.num_worlds=4", "frames_per_batch=200", "num_threads=1", "progress=false",
@@ -109,20 +108,8 @@ def first_episodes(run_dir: Path, n: int = 20) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--rungs", nargs="+", default=list(RUNGS), choices=list(RUNGS))
-    parser.add_argument("--frames", type=int, default=40_000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "walk_survival")
-    parser.add_argument("overrides", nargs="*", help="hydra overrides for every rung")
-    args = parser.parse_args()
-    rows, curves = [], []
-    for rung in args.rungs:
-        run_dir = run_one(rung, args.seed, args.frames, args.workdir, args.overrides,
-                          RUNGS, COMMON)
-        row, ev = rung_row(rung, RUNGS[rung], run_dir)
-        rows.append(row + f" {first_episodes(run_dir)} |")
-        curves.append(ev)
+    args = ladder_parser(RUNGS, 40_000, ROOT / "runs" / "walk_survival").parse_args()
+    rows, curves = run_ladder(args, RUNGS, COMMON, suffix=first_episodes)
     OUT.mkdir(parents=True, exist_ok=True)
     pd.concat(curves).to_csv(OUT / "walk_survival.csv", index=False)
     lines = [
