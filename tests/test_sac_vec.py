@@ -204,6 +204,26 @@ def test_heads_are_matched_by_name_when_terms_change():
     assert new.weights.tolist() == [1.0, 0.5], "the new run's weights are kept"
 
 
+def test_heads_transfer_when_terms_are_added():
+    """Section 2.2's use: a critic pretrained on some terms, more terms added (the term
+    weights have another length then, which is not a model mismatch)."""
+    from loco.objectives.head_transfer import transfer_heads
+
+    a1, c1 = nets(heads=3, seed=0)
+    old = VectorSACLoss(a1, c1, term_names=["alive", "effort"], weights=[1, 1],
+                        action_spec=SPEC)
+    a2, c2 = nets(heads=5, seed=1)
+    new = VectorSACLoss(a2, c2, term_names=["alive", "effort", "imu_roll", "imu_yaw"],
+                        weights=[1, 1, 0.5, 0.5], action_spec=SPEC)
+    report = transfer_heads(new, old.state_dict(), old.head_names())
+    assert report == {"kept": ["alive", "effort", "entropy"], "added": ["imu_roll", "imu_yaw"],
+                      "dropped": []}
+    w_old = old.state_dict()["qvalue_network_params.module.2.weight"]
+    w_new = new.state_dict()["qvalue_network_params.module.2.weight"]
+    torch.testing.assert_close(w_new[:, [0, 1, 4]], w_old)
+    assert new.weights.tolist() == [1.0, 1.0, 0.5, 0.5]
+
+
 def test_pretrained_run_with_other_terms_matches_heads(tmp_path):
     from conftest import make_cfg, train_in_process
 

@@ -38,8 +38,9 @@ def transfer_heads(
     out_layer = _output_layer(loss.qvalue_network)
     own = loss.state_dict()
     heads_keys = (f"{out_layer}.weight", f"{out_layer}.bias")
+    skip = ("weights", "_extra_state")  # the term weights follow this run's terms
     mismatched = [k for k, v in state.items() if k in own and torch.is_tensor(v)
-                  and not k.endswith(heads_keys) and own[k].shape != v.shape]
+                  and k not in skip and not k.endswith(heads_keys) and own[k].shape != v.shape]
     if mismatched:
         raise ValueError(
             f"pretrained critic/actor do not fit this model (observation or layer sizes "
@@ -47,7 +48,7 @@ def transfer_heads(
         )
     merged = dict(own)
     for key, value in state.items():
-        if key not in own or key in ("weights", "_extra_state"):
+        if key not in own or key in skip:
             continue
         if key.endswith(heads_keys) and "qvalue" in key:
             fresh = own[key].clone()
