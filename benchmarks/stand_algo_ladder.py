@@ -103,6 +103,7 @@ def ladder_parser(rungs: dict[str, list[str]], frames: int, workdir: Path
     parser.add_argument("--frames", type=int, default=frames)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workdir", type=Path, default=workdir)
+    parser.add_argument("--name", default=None, help="results file stem (default: the script's)")
     parser.add_argument("overrides", nargs="*", help="hydra overrides for every rung")
     return parser
 
@@ -125,7 +126,8 @@ def main() -> None:
     args = ladder_parser(RUNGS, 25_000, ROOT / "runs" / "stand_ladder").parse_args()
     rows, curves = run_ladder(args, RUNGS, COMMON)
     OUT.mkdir(parents=True, exist_ok=True)
-    pd.concat(curves).to_csv(OUT / "stand_algo_ladder.csv", index=False)
+    name = args.name or "stand_algo_ladder"
+    pd.concat(curves).to_csv(OUT / f"{name}.csv", index=False)
     lines = [
         "# sac_vec against plain TD3 and SAC on Stand, from scratch", "",
         f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
@@ -138,7 +140,7 @@ def main() -> None:
         "training length, end |",
         "|---|---|---|---|---|---|---|", *rows,
     ]
-    (OUT / "stand_algo_ladder.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

@@ -111,7 +111,8 @@ def main() -> None:
     args = ladder_parser(RUNGS, 40_000, ROOT / "runs" / "walk_survival").parse_args()
     rows, curves = run_ladder(args, RUNGS, COMMON, suffix=first_episodes)
     OUT.mkdir(parents=True, exist_ok=True)
-    pd.concat(curves).to_csv(OUT / "walk_survival.csv", index=False)
+    name = args.name or "walk_survival"
+    pd.concat(curves).to_csv(OUT / f"{name}.csv", index=False)
     lines = [
         "# Staying up on Walk: reward weights, value rescaling and algorithm", "",
         f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
@@ -128,7 +129,7 @@ def main() -> None:
         "training length, end | falls: reward per step |",
         "|---|---|---|---|---|---|---|---|", *rows,
     ]
-    (OUT / "walk_survival.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
