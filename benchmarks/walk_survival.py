@@ -86,6 +86,10 @@ RUNGS: dict[str, list[str]] = {
     "shaped_alive5_ladder_hp": [*SAC_VEC, *WALK_IMU, *NO_IMU, "env.reward.terms.alive=5.0",
                                 *LADDER_HP],
     "imu_alive5_ladder_hp": [*SAC_VEC, *WALK_IMU, "env.reward.terms.alive=5.0", *LADDER_HP],
+    # the Stand score's GRF term (1 while a foot touches the ground) alone on top of L2M:
+    # in the falls the feet are off the ground most of the time (stand_grf +0.18 per step)
+    "l2m_alive1_grf_ladder_hp": [*SAC_VEC, *WALK, "env.reward.terms.alive=1.0",
+                                 "+env.reward.terms.stand_grf=1.0", *LADDER_HP],
 }
 
 
