@@ -107,11 +107,6 @@ class PolicyUnit(nn.Module):
         head.weight.mul_(weight_scale)
 
 
-def _prefix(root: nn.Module, module: nn.Module) -> str:
-    """The state-dict prefix of `module` inside `root` (with the trailing dot)."""
-    return next(name for name, m in root.named_modules() if m is module) + "."
-
-
 class CoordinatedActor(nn.Module):
     """K policy units mixed per actuator by a coordination network (paper 004 Figure 1)."""
 
@@ -167,20 +162,16 @@ class CoordinatedActor(nn.Module):
 
     @torch.no_grad()
     def _widened_coordinator(self, copy_from: int) -> nn.Module:
-        old = self.coordinator
-        head = [m for m in old.modules() if isinstance(m, nn.Linear)][-1]
-        new = self._new_coordinator()
-        new_linears = [m for m in new.modules() if isinstance(m, nn.Linear)]
-        # every layer but the head keeps its weights (the same shapes)
-        new.load_state_dict({k: v for k, v in old.state_dict().items()
-                             if not k.startswith(_prefix(old, head))}, strict=False)
-        n, src = self.n_actions, slice(copy_from * self.n_actions, (copy_from + 1) * self.n_actions)
+        new = copy.deepcopy(self.coordinator)  # every layer but the head keeps its weights
+        head = [m for m in new.modules() if isinstance(m, nn.Linear)][-1]
+        n = self.n_actions
+        src = slice(copy_from * n, (copy_from + 1) * n)
         w = torch.cat([head.weight, head.weight[src]], 0)
         b = torch.cat([head.bias, head.bias[src]], 0)
         b[src] -= math.log(2.0)
         b[-n:] -= math.log(2.0)
-        new_linears[-1].weight.copy_(w)
-        new_linears[-1].bias.copy_(b)
+        head.weight, head.bias = nn.Parameter(w), nn.Parameter(b)
+        head.out_features = w.shape[0]
         return new
 
     def reset_coordinator(self) -> None:
