@@ -99,11 +99,10 @@ def first_episodes(run_dir: Path, n: int = 20) -> str:
     import yaml
 
     m = pd.read_csv(run_dir / "metrics.csv").dropna(subset=["episode_return"]).head(n)
+    from loco.rewards import RewardSpec
+
     reward = yaml.safe_load((run_dir / "config.yaml").read_text())["env"]["reward"]
-    weights = dict(reward["terms"])
-    scale = sum(weights[t] for t in reward.get("normalise") or [])
-    for t in reward.get("normalise") or []:  # as loco.rewards.RewardSpec weighs them
-        weights[t] /= scale
+    weights = RewardSpec.from_config(reward).as_dict()  # with `normalise` applied
     per_step = (m.episode_return / m.episode_length).mean()
     parts = {t: w * (m[f"term_{t}"] / m.episode_length).mean()
              for t, w in weights.items() if f"term_{t}" in m}
