@@ -161,22 +161,24 @@ def test_stage_frames_must_add_up():
         ddpg_coord.check_stages(cfg)
 
 
-def test_a_stage_can_set_its_own_learning_rates(tmp_run, monkeypatch):
+def test_a_stage_can_set_its_own_learning_rates_and_discount(tmp_run, monkeypatch):
     rates = []
     original = Run.track
 
     def spy(self, modules, optims, eval_policy, buffer=None):
         rates.append((optims["actor"].param_groups[0]["lr"],
-                      optims["critic"].param_groups[0]["lr"]))
+                      optims["critic"].param_groups[0]["lr"],
+                      round(float(modules["loss"].value_estimator.gamma), 6)))
         return original(self, modules, optims, eval_policy, buffer)
 
     monkeypatch.setattr(Run, "track", spy)
     stages = STAGES.replace("kind: refine, frames: 200}",
-                            "kind: refine, frames: 200, lr_actor: 1.0e-5, lr_critic: 2.0e-4}")
+                            "kind: refine, frames: 200, lr_actor: 1.0e-5, lr_critic: 2.0e-4, "
+                            "gamma: 0.995}")
     cfg = make_cfg(*FAST[:-1], stages, "algo.lr_actor=1e-4", "algo.lr_critic=1e-3",
-                   "total_frames=1000")
+                   "algo.gamma=0.99", "total_frames=1000")
     train_in_process(cfg, tmp_run)
-    assert rates == [(1e-4, 1e-3)] * 4 + [(1e-5, 2e-4)]
+    assert rates == [(1e-4, 1e-3, 0.99)] * 4 + [(1e-5, 2e-4, 0.995)]
 
 
 def test_an_unknown_expansion_coordinator_is_named():

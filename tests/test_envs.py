@@ -264,6 +264,46 @@ def test_walk_footstep_accumulates_and_pays():
     assert task.acc_t.tolist() == pytest.approx([0.0, 0.37 + dt])
 
 
+def test_step_advance_pays_a_touchdown_its_forward_advance_only_while_upright():
+    task = build_task(env_cfg("walk", 3, reward={"terms": {"step_advance": 1.0}}))
+    base = MujocoBatchEnv(task, seed=0)
+    base.reset()
+    sim = base.sim
+    feet = task._feet_xy(sim.buf["xpos"]).copy()
+    assert task.touch_xy == pytest.approx(feet)  # the reset stance is the first touchdown
+    task.touch_xy[:, 0] -= [0.3, 0.1]  # right foot: last touchdown 0.3 m behind, 0.1 m right
+    task.contact[:] = [[False, True], [False, True], [True, True]]  # world 2: no touchdown
+    adr = task.body.model.sensor_adr[task.body.model.sensor("grf_r").id]
+    sim.buf["sensordata"][:, adr + 2] = 0.5 * task.l2m.weight
+    task.height0[1] = 10.0  # world 1 is "fallen" (pelvis below 0.9 of its start height)
+    s = task.state(sim, np.zeros((3, 22)))
+    heading = s.v_tgt / np.linalg.norm(s.v_tgt, axis=1, keepdims=True)
+    expected = heading[0] @ np.array([0.3, 0.1])
+    assert task.reward.compute(s)[:, 0] == pytest.approx([expected, 0.0, 0.0], abs=1e-5)
+    assert expected == pytest.approx(0.3, abs=0.05)  # difficulty 1: the target is ahead
+    task.commit(s)
+    assert task.touch_xy[:2, 0] == pytest.approx(feet[:2, 0])  # the new touchdowns
+    assert task.touch_xy[2, 0] == pytest.approx(feet[2, 0] - [0.3, 0.1])  # no touchdown
+
+
+def test_step_advance_does_not_pay_the_passive_fall():
+    """Zero excitation collapses the body (about 1.1 s); the pelvis velocity bonus pays
+    that fall, step_advance does not (benchmarks/results/walk_survival.md)."""
+    terms = {"step_advance": 1.0, "pelvis_velocity_bonus": 1.0}
+    env = make_loco_env(env_cfg("walk", 4, reward={"terms": terms}), seed=1)
+    td, total, done = env.reset(), torch.zeros(4, 2), torch.zeros(4, dtype=torch.bool)
+    for _ in range(300):
+        td["action"] = torch.zeros(4, 22)
+        nxt = env.step(td)["next"]
+        total[~done] += nxt["reward_terms"][~done]
+        done |= nxt["done"][:, 0]
+        td = nxt
+        if done.all():
+            break
+    assert done.all()
+    assert total[:, 1].min() > 10 * total[:, 0].max() and total[:, 0].max() < 0.1
+
+
 def test_imu_terms_read_a_reference_from_the_config():
     ref = np.tile([0.1, -0.05, 0.0], (1000, 1)).tolist()
     terms = {"alive": 0.1, "imu_roll": 1.0, "imu_pitch": 1.0, "imu_yaw": 1.0,

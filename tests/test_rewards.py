@@ -71,6 +71,10 @@ def test_target_bonus_three_bands():
 
 
 # ---- IMU (paper 000 Eq. 10) -----------------------------------------------------------------
+def test_step_advance_reads_the_task_state():
+    assert TERMS["step_advance"](S(step_advance=np.array([0.4, 0.0]))).tolist() == [0.4, 0.0]
+
+
 def test_imu_terms_absolute_deviation_wrapped():
     s = S(imu_rpy=a([0.1, -0.2, 3.1]), imu_ref_rpy=a([0.3, 0.2, -3.1]))
     assert TERMS["imu_roll"](s)[0] == pytest.approx(-0.2)

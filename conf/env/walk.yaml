@@ -29,4 +29,6 @@ reward:
   normalise: []
   # Eq. 11-15 and Eq. 10 terms, e.g. +env.reward.terms.crossing_legs=1.0
   # (crossing_legs, velocity_deviation, pelvis_velocity_bonus, dense_effort, target_bonus,
-  #  imu_roll, imu_pitch, imu_yaw; use env=walk_imu for the paper's full vector)
+  #  imu_roll, imu_pitch, imu_yaw; use env=walk_imu for the paper's full vector);
+  # step_advance (loco/rewards/stepping.py): metres per footstep, not paid for falling
+  # (paid while the pelvis is above +env.step_upright=0.9 of its height at reset)

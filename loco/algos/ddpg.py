@@ -49,8 +49,10 @@ def make_exploration(cfg: DictConfig, env, device: torch.device) -> nn.Module:
     raise ValueError(f"algo.exploration.kind={e.kind!r}: choose gaussian or ou.")
 
 
-def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], spec=None) -> LossModule:
-    """DDPGLoss with target actor and critic, TD(0) targets at `algo.gamma`; with
+def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], spec=None,
+              gamma: float | None = None) -> LossModule:
+    """DDPGLoss with target actor and critic, TD(0) targets at `gamma` (default
+    `algo.gamma`); with
     `algo.twin_critics` TorchRL's TD3Loss instead (Fujimoto et al. 2018: two critics, the
     smaller target, target-policy noise `algo.policy_noise` clipped to `algo.noise_clip`).
     n-step transitions (`buffer.n_steps`) carry `steps_to_next_obs`, which TD(0) turns into
@@ -66,7 +68,8 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], spec=None) -> Loss
     else:
         loss = DDPGLoss(modules["actor"], modules["qvalue"], loss_function=a.loss_function,
                         delay_actor=True, delay_value=True)
-    loss.make_value_estimator(ValueEstimators.TD0, gamma=float(a.gamma))
+    loss.make_value_estimator(ValueEstimators.TD0,
+                              gamma=float(a.gamma if gamma is None else gamma))
     return loss
 
 

@@ -9,7 +9,8 @@
   with `coordinator: widen` grown so that the actor's output is unchanged),
 - `refine` (policies frozen, and their mini-observers with `freeze_observers`; only the
   coordinator and the critic train).
-A stage may set its own `lr_actor` / `lr_critic` (default: the algo's).
+A stage may set its own `lr_actor` / `lr_critic` and discount `gamma` (default: the algo's;
+a longer horizon for refinement values standing past the 1 s that gamma 0.99 sees).
 Every stage ends with a milestone evaluation (35 test episodes by default). A run stopped
 anywhere resumes inside its stage.
 """
@@ -176,7 +177,8 @@ def train(cfg: DictConfig, run: Run) -> None:
                 critic = new_critic(cfg, env, obs_dim).to(run.device)
         actor.active = int(st.policy) if st.kind == "train_policy" else None
         params = trainable(actor, st)
-        loss = make_loss(cfg, {"actor": actor_td, "qvalue": critic}, action_spec(env))
+        loss = make_loss(cfg, {"actor": actor_td, "qvalue": critic}, action_spec(env),
+                         gamma=st.get("gamma", a.gamma))
         loss = loss.to(run.device)
         if fresh_stage and not critic_reset:
             carry_twin_critics(loss, prev_loss)

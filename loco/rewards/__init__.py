@@ -95,4 +95,4 @@ def registered(names: Sequence[str] | None = None) -> list[str]:
     return sorted(TERMS) if names is None else [n for n in names if n in TERMS]
 
 
-from loco.rewards import imitation, imu, l2m, shaping, stand  # noqa: E402,F401  (registers)
+from loco.rewards import imitation, imu, l2m, shaping, stand, stepping  # noqa: E402,F401  (registers)

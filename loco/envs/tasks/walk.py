@@ -11,7 +11,9 @@ Reward state for `loco.rewards`: L2M footstep accumulators (a new footstep is a 
 vertical GRF rises above 5 % of body weight), ``v_body`` / ``v_tgt`` (pelvis horizontal
 velocity, target velocity at the pelvis), head/feet positions relative to the pelvis
 (Eq. 11), ``action``, and the pelvis IMU roll/pitch/yaw with the reference at each world's
-time (Eq. 10). The IMU reference is read from ``imu_reference_array`` ([T, 3] roll, pitch,
+time (Eq. 10), and for ``step_advance`` the forward advance of a foot at its touchdown since its
+previous one (``step_advance``, [N]; paid while the pelvis is above ``step_upright`` of
+its height at reset). The IMU reference is read from ``imu_reference_array`` ([T, 3] roll, pitch,
 yaw, rad, at 100 Hz) when given, else ``loco.data.reference.load_imu_reference(
 imu_reference)``; it is only loaded when an ``imu_*`` term is in the reward.
 """
@@ -73,7 +75,9 @@ class WalkTask(Task):
         super().__init__(cfg, body, n)
         self.l2m = L2MBody(body)
         m = self.model
-        self.positions = "crossing_legs" in self.reward.names  # gather xpos only if needed
+        self.stepping = "step_advance" in self.reward.names
+        # gather xpos only if needed
+        self.positions = self.stepping or "crossing_legs" in self.reward.names
         if self.positions:
             self.fields = Task.fields + ("xpos", "site_xpos")
         self.fall_height = float(cfg.get("fall_height", 0.6))
@@ -99,6 +103,8 @@ class WalkTask(Task):
         # the Stand score terms (`stand_*`, paper 004 Eq. 1-8) as dense shaping, if listed
         self.posture = any(t.startswith("stand_") for t in self.reward.names)
         self.height0, self.prev_angles = np.zeros(n), np.zeros((n, 8))
+        self.step_upright = float(cfg.get("step_upright", 0.9))
+        self.touch_xy = np.zeros((n, 2, 2))  # (right, left) foot at its last touchdown
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
             "r_leg": (44, lambda s: s.q["r_leg"]),
@@ -122,6 +128,24 @@ class WalkTask(Task):
         self.acc_t[idx], self.acc_v[idx], self.acc_e[idx] = 0.0, 0.0, 0.0
         self.height0[idx] = q["pelvis"][idx, 0]
         self.prev_angles[idx] = leg_joint_angles(q)[idx]
+        if self.stepping:
+            self.touch_xy[idx] = self._feet_xy(sim.buf["xpos"])[idx]
+
+    def _feet_xy(self, xpos: np.ndarray) -> np.ndarray:
+        """Horizontal positions [N, 2 (right, left), 2] of the feet (MuJoCo world frame)."""
+        return xpos[:, [self.foot_r, self.foot_l], :2]
+
+    def _step_advance(self, xpos, contact, v_tgt, height) -> tuple[np.ndarray, np.ndarray]:
+        """Forward advance (along the target velocity) of each foot that touches down now,
+        since its previous touchdown, summed over the feet; 0 unless the pelvis is upright.
+        Not in paper 000: a forward incentive that pays steps, not the forward fall."""
+        feet = self._feet_xy(xpos)
+        touch = contact & ~self.contact  # [N, 2]
+        speed = np.linalg.norm(v_tgt, axis=1, keepdims=True)
+        heading = np.divide(v_tgt, speed, out=np.zeros_like(v_tgt), where=speed > 1e-6)
+        adv = np.einsum("nfi,ni->nf", feet - self.touch_xy, heading)
+        upright = height >= self.step_upright * self.height0
+        return np.where(touch, adv, 0.0).sum(1) * upright, feet
 
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         q = self.l2m.compute(sim.buf)
@@ -145,6 +169,9 @@ class WalkTask(Task):
         if self.posture:
             rel |= posture(q, self.height0, self.prev_angles)
             rel.pop("activation")
+        if self.stepping:
+            rel["step_advance"], rel["feet_xy"] = self._step_advance(
+                sim.buf["xpos"], contact, v_tgt, q["pelvis"][:, 0])
         return SimpleNamespace(
             n=self.n, q=q, pose=pose, action=action, v_body=v_body, v_tgt=v_tgt,
             v_tgt_field=self.field.local(pose), contact=contact, footstep_new=new,
@@ -164,7 +191,10 @@ class WalkTask(Task):
         self.acc_t = np.where(keep, s.step_duration, 0.0)
         self.acc_v = np.where(keep[:, None], s.step_del_v, 0.0)
         self.acc_e = np.where(keep, s.step_effort, 0.0)
-        self.contact = s.contact
         self.field.update(s.pose, self.control_dt)
         if self.posture:
             self.prev_angles[:] = s.joint_angles
+        if self.stepping:
+            touch = s.contact & ~self.contact
+            self.touch_xy = np.where(touch[..., None], s.feet_xy, self.touch_xy)
+        self.contact = s.contact

@@ -1,0 +1,21 @@
+"""Stepping progress (not in papers 000/004): a forward incentive that the forward fall
+does not pay (`benchmarks/results/walk_survival.md`: the velocity terms of paper 000 pay
+the topple from a standstill).
+
+State attribute: ``step_advance`` [N], metres a foot advanced along the target velocity
+between its previous touchdown and the one on this step, only while the pelvis is upright
+(the Walk task fills it; ``env.step_upright`` sets "upright" as a fraction of the pelvis
+height at reset).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from loco.rewards import term
+
+
+@term("step_advance")
+def step_advance(s) -> np.ndarray:
+    """r = forward advance of the touching-down foot since its last touchdown (m)."""
+    return np.asarray(s.step_advance, dtype=float)
