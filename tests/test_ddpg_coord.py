@@ -330,3 +330,12 @@ def test_killed_before_a_milestone_then_resumed_with_a_changed_later_stage(tmp_r
         "00_p0", "01_p1", "02_agg", "03_exp", "04_ref"]
     for checkpoint in ("best", "last"):
         assert evaluate_run(tmp_run, episodes=1, checkpoint=checkpoint)["eval_episodes"] == 1
+
+
+def test_the_4s_schedule_is_one_config_of_valid_stages():
+    """`+algo=ddpg_coord_td3` is the schedule of ddpg_coord_stand_td3_gamma.md (4.21 s)."""
+    cfg = make_cfg("+algo=ddpg_coord_td3")
+    stages = ddpg_coord.check_stages(cfg)
+    assert cfg.env.name == "stand" and cfg.algo.twin_critics and cfg.buffer.n_steps == 5
+    assert [st.kind for st in stages][-3:] == ["refine"] * 3 and stages[-1].gamma == 0.995
+    assert ddpg_coord.n_units_at(cfg, len(stages) - 1) == 3
