@@ -89,7 +89,9 @@ def evaluate_run(
 ) -> dict[str, Any]:
     """Evaluate a run folder's policy; returns (and appends to evaluation.csv) the result."""
     loaded = load_policy(run, checkpoint, device)
-    env = loaded.make_env()
+    # one world of a batched env, as training evaluates: a rollout of N worlds stops at the
+    # first fall and sums the N worlds' rewards
+    env = loaded.make_env(**({"num_worlds": 1} if "num_worlds" in loaded.cfg.env else {}))
     result = evaluate_policy(
         env, loaded.policy, int(episodes),
         int(loaded.cfg.env.get("max_episode_steps") or 100_000),

@@ -434,7 +434,7 @@ def test_gymnasium_episode_length_and_fall():
 
 # ---- training end to end -----------------------------------------------------------------------
 def test_sac_trains_on_stand_end_to_end(tmp_run):
-    cfg = make_cfg("+algo=sac", "env=stand", "env.num_worlds=2", *FAST, "total_frames=400",
+    cfg = make_cfg("+algo=sac", "env=stand", "env.num_worlds=4", *FAST, "total_frames=400",
                    "frames_per_batch=200", "collector.init_random_frames=200",
                    "buffer.batch_size=64", "eval_every=400", "eval_episodes=1",
                    "env.max_episode_steps=50")
@@ -443,6 +443,12 @@ def test_sac_trains_on_stand_end_to_end(tmp_run):
     assert metrics.frames.tolist() == [200, 400]
     assert metrics.updates.iloc[-1] > 0
     assert len(pd.read_csv(tmp_run / "eval.csv")) == 1
+    # `loco.evaluate` plays one world per episode, as training does: the Stand score pays at
+    # most 2 per step (alive + GRF); the 4 worlds summed paid ~4 per step
+    from loco.evaluate import evaluate_run
+
+    row = evaluate_run(tmp_run, episodes=2, checkpoint="last")
+    assert 0 < row["eval_return"] <= 2.0 * row["eval_length"]
 
 
 # ---- AmputeeWalk ------------------------------------------------------------------------------
