@@ -11,6 +11,7 @@ functions the notebooks call) into `benchmarks/results/figures/`, plus RMSE tabl
               runs/ppo_imitation_healthy/flat_gaussian_seed0
 
 A run that lacks what a figure needs is reported and skipped (the error says what to run).
+The README of `--out` keeps the sections of runs not given this time.
 """
 
 from __future__ import annotations
@@ -82,20 +83,40 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    lines = ["# Figures from the experiment runs (`python benchmarks/paper_figures.py`)", ""]
+    sections: dict[str, list[str]] = {}
     for run in args.ddpg:
         tag = run.parent.name
         made = ddpg_figures(run, args.out, tag)
-        lines += [f"## {run}", ""] + [f"![{m}]({m})" for m in made] + [""]
+        sections[f"## {run}"] = [""] + [f"![{m}]({m})" for m in made] + [""]
     for run in args.ppo:
         tag = f"{run.parent.name}_{run.name}"
         made, table = ppo_figures(run, args.out, tag)
-        lines += [f"## {run}", ""] + [f"![{m}]({m})" for m in made] + [""]
+        sections[f"## {run}"] = [""] + [f"![{m}]({m})" for m in made] + [""]
         if table:
-            lines += ["Joint angles vs the reference gait (mean simulated cycle, RMSE deg):",
-                      "", table, ""]
-    (args.out / "README.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+            sections[f"## {run}"] += ["Joint angles vs the reference gait (mean simulated "
+                                      "cycle, RMSE deg):", "", table, ""]
+    readme = args.out / "README.md"
+    text = merge_readme(readme.read_text() if readme.is_file() else "", sections)
+    readme.write_text(text)
+    print(text)
+
+
+def merge_readme(old: str, sections: dict[str, list[str]]) -> str:
+    """The figures README with `sections` (header -> lines) replacing or added to those of
+    `old`: the runs not drawn this time keep their sections."""
+    kept: dict[str, list[str]] = {}
+    header = None
+    for line in old.splitlines():
+        if line.startswith("## "):
+            header = line
+            kept[header] = []
+        elif header is not None:
+            kept[header].append(line)
+    kept.update(sections)
+    lines = ["# Figures from the experiment runs (`python benchmarks/paper_figures.py`)", ""]
+    for head, body in kept.items():
+        lines += [head, *body]
+    return "\n".join(lines).rstrip("\n") + "\n"
 
 
 if __name__ == "__main__":
