@@ -135,17 +135,16 @@ class WalkTask(Task):
         """Horizontal positions [N, 2 (right, left), 2] of the feet (MuJoCo world frame)."""
         return xpos[:, [self.foot_r, self.foot_l], :2]
 
-    def _step_advance(self, xpos, contact, v_tgt, height) -> tuple[np.ndarray, np.ndarray]:
-        """Forward advance (along the target velocity) of each foot that touches down now,
-        since its previous touchdown, summed over the feet; 0 unless the pelvis is upright.
-        Not in paper 000: a forward incentive that pays steps, not the forward fall."""
-        feet = self._feet_xy(xpos)
-        touch = contact & ~self.contact  # [N, 2]
+    def _step_advance(self, feet, touch, v_tgt, height) -> np.ndarray:
+        """Forward advance (along the target velocity) of each foot that touches down now
+        (`touch` [N, 2]), since its previous touchdown, summed over the feet; 0 unless the
+        pelvis is upright. Not in paper 000: a forward incentive that pays steps, not the
+        forward fall."""
         speed = np.linalg.norm(v_tgt, axis=1, keepdims=True)
         heading = np.divide(v_tgt, speed, out=np.zeros_like(v_tgt), where=speed > 1e-6)
         adv = np.einsum("nfi,ni->nf", feet - self.touch_xy, heading)
         upright = height >= self.step_upright * self.height0
-        return np.where(touch, adv, 0.0).sum(1) * upright, feet
+        return np.where(touch, adv, 0.0).sum(1) * upright
 
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         q = self.l2m.compute(sim.buf)
@@ -155,7 +154,8 @@ class WalkTask(Task):
         v_body = np.stack([rv[:, 0], -rv[:, 2]], 1)
         v_tgt = self.field.at(pose[:, None, :2])[:, 0]
         contact = np.stack([q["grf_r"][:, 2], q["grf_l"][:, 2]], 1) > CONTACT
-        new = (contact & ~self.contact).any(1)
+        touchdown = contact & ~self.contact  # [N, 2 (right, left)]
+        new = touchdown.any(1)
         if self.positions:
             xpos, sxp = sim.buf["xpos"], sim.buf["site_xpos"]
             pelvis = xpos[:, self.pelvis_body]
@@ -170,11 +170,13 @@ class WalkTask(Task):
             rel |= posture(q, self.height0, self.prev_angles)
             rel.pop("activation")
         if self.stepping:
-            rel["step_advance"], rel["feet_xy"] = self._step_advance(
-                sim.buf["xpos"], contact, v_tgt, q["pelvis"][:, 0])
+            rel["feet_xy"] = self._feet_xy(sim.buf["xpos"])
+            rel["step_advance"] = self._step_advance(rel["feet_xy"], touchdown, v_tgt,
+                                                     q["pelvis"][:, 0])
         return SimpleNamespace(
             n=self.n, q=q, pose=pose, action=action, v_body=v_body, v_tgt=v_tgt,
-            v_tgt_field=self.field.local(pose), contact=contact, footstep_new=new,
+            v_tgt_field=self.field.local(pose), contact=contact, touchdown=touchdown,
+            footstep_new=new,
             step_duration=self.acc_t + dt, step_del_v=self.acc_v + (v_body - v_tgt) * dt,
             step_effort=self.acc_e + (q["activation"] ** 2).sum(1) * dt,
             activation=q["activation"], imu_rpy=quat_to_rpy(quat),
@@ -195,6 +197,5 @@ class WalkTask(Task):
         if self.posture:
             self.prev_angles[:] = s.joint_angles
         if self.stepping:
-            touch = s.contact & ~self.contact
-            self.touch_xy = np.where(touch[..., None], s.feet_xy, self.touch_xy)
+            self.touch_xy = np.where(s.touchdown[..., None], s.feet_xy, self.touch_xy)
         self.contact = s.contact
