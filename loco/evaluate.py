@@ -40,12 +40,16 @@ class LoadedPolicy:
     modules: dict[str, Any]
     policy: Any
 
-    def make_env(self, seed_offset: int = 2_000_003, **env_overrides: Any):
+    def make_env(self, seed_offset: int = 2_000_003, single_world: bool = False,
+                 **env_overrides: Any):
         """The run's env (with the checkpoint's transform state), `env_overrides` applied
-        to its config (e.g. `num_worlds=1`)."""
+        to its config; `single_world`: one world of a batched env (evaluation episodes: a
+        rollout of N worlds stops at the first fall and sums the worlds' rewards)."""
         from loco.envs import make_env
 
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
+        if single_world and "num_worlds" in env_cfg:
+            env_cfg["num_worlds"] = 1
         env_cfg.update(env_overrides)
         return make_env(env_cfg, seed=int(self.cfg.seed) + seed_offset,
                         env_state=self.payload["env_state"])
@@ -89,9 +93,7 @@ def evaluate_run(
 ) -> dict[str, Any]:
     """Evaluate a run folder's policy; returns (and appends to evaluation.csv) the result."""
     loaded = load_policy(run, checkpoint, device)
-    # one world of a batched env, as training evaluates: a rollout of N worlds stops at the
-    # first fall and sums the N worlds' rewards
-    env = loaded.make_env(**({"num_worlds": 1} if "num_worlds" in loaded.cfg.env else {}))
+    env = loaded.make_env(single_world=True)  # as training's evaluations
     result = evaluate_policy(
         env, loaded.policy, int(episodes),
         int(loaded.cfg.env.get("max_episode_steps") or 100_000),

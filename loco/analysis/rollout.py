@@ -175,8 +175,7 @@ def record_rollout(run: PathLike, name: str = "rollout", episodes: int = 1,
         raise RunFolderError(f"{run_dir} has no checkpoints/; it is written by training "
                              "(`python -m loco.train`, checkpoints/last.pt at the end).")
     loaded = load_policy(run_dir, checkpoint, device)
-    one_world = {"num_worlds": 1} if "num_worlds" in loaded.cfg.env else {}
-    env = loaded.make_env(seed_offset, **one_world)
+    env = loaded.make_env(seed_offset, single_world=True)
     base = getattr(env, "base_env", env)
     if getattr(base, "sim", None) is None:
         env.close()
