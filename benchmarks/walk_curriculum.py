@@ -14,12 +14,24 @@ frames for the new heads. Not in paper 000 (its weights for Eq. 11-15 are not st
 `loco/rewards/stepping.py`), weight `--step-weight`, and sets the Stand terms that
 penalise moving (pelvis velocity, joint angles and their change) to weight 0 (their heads
 still train). Stage 2 then lives in `stage2_steps`, the table in `walk_curriculum_steps.md`.
+`--walk-reward progress` does the same with `upright_progress` (metres the pelvis moves
+toward the target per step while upright: the dense form), in `stage2_progress`.
+`--reference-init p` starts stage 2's episodes mid-gait with probability p (reference state
+initialisation from the measured gait cycle, `loco.envs.tasks.reference_start`), in
+`<stage 2 dir>_rsi`, results `..._rsi.md`; evaluations and the recorded episode start
+standing (`+eval_env.reference_init=0.0`).
+`--env walk_planar` runs both stages on the planar body (pelvis in the sagittal plane: no
+sideways balance), default workdir `runs/walk_curriculum_planar`, results `..._planar.md`.
 
 Writes `benchmarks/results/walk_curriculum.md`: evaluation lengths per stage and the
 pelvis path of one deterministic episode of each stage's last checkpoint.
 
     python benchmarks/walk_curriculum.py [--stand-frames 100000] [--walk-frames 60000]
-        [--walk-reward imu|steps] [--step-weight 100]
+        [--walk-reward imu|steps|progress] [--step-weight 100] [--env walk|walk_planar]
+        [--reference-init 0.5] [--override KEY=VALUE ...] [--name NAME]
+
+`--override` adds Hydra overrides to both stages (e.g. `algo.target_entropy=-37`), `--name`
+names the results file (default from the options above).
 """
 
 from __future__ import annotations
@@ -38,7 +50,8 @@ ROOT, OUT = ws.ROOT, ws.OUT
 WALK_WEIGHTS = ["env.reward.terms.velocity_deviation=0.5",
                 "env.reward.terms.pelvis_velocity_bonus=0.0", "env.reward.terms.dense_effort=0.1"]
 STILL = ("stand_pelvis_vel", "stand_joint_angles", "stand_joint_change")  # costs of moving
-STAGE2 = {"imu": "stage2", "steps": "stage2_steps"}
+STAGE2 = {"imu": "stage2", "steps": "stage2_steps", "progress": "stage2_progress"}
+FORWARD = {"steps": "step_advance", "progress": "upright_progress"}  # term per --walk-reward
 
 
 def walk_reward(kind: str, step_weight: float) -> list[str]:
@@ -47,25 +60,33 @@ def walk_reward(kind: str, step_weight: float) -> list[str]:
         return [*ws.WALK_IMU, *ws.stand_score(replace=False), *WALK_WEIGHTS]
     return [*ws.WALK, *ws.stand_score(replace=True),
             *[f"env.reward.terms.{t}=0.0" for t in STILL],
-            f"+env.reward.terms.step_advance={step_weight}"]
+            f"+env.reward.terms.{FORWARD[kind]}={step_weight}"]
 
 
 def stage_overrides(stage: str, workdir: Path, kind: str = "imu",
-                    step_weight: float = 100.0) -> list[str]:
+                    step_weight: float = 100.0, env: str = "walk",
+                    reference_init: float = 0.0, extra: tuple[str, ...] = ()) -> list[str]:
     if stage == "stand":
-        return [*ws.COMMON, *ws.RUNGS["stand_score_ladder_hp"]]
-    return [*ws.COMMON, *ws.SAC_VEC, *walk_reward(kind, step_weight), *ws.LADDER_HP,
-            f"algo.pretrained={workdir / 'stage1'}", "collector.init_random_frames=0",
-            "algo.critic_warmup_frames=5000"]
+        out = [*ws.COMMON, *ws.RUNGS["stand_score_ladder_hp"]]
+    else:
+        out = [*ws.COMMON, *ws.SAC_VEC, *walk_reward(kind, step_weight), *ws.LADDER_HP,
+               f"algo.pretrained={workdir / 'stage1'}", "collector.init_random_frames=0",
+               "algo.critic_warmup_frames=5000"]
+        if reference_init:
+            out += [f"+env.reference_init={reference_init}", "+eval_env.reference_init=0.0"]
+    return [f"env={env}" if o == "env=walk" else o for o in out] + list(extra)
 
 
 def run_stage(stage: str, frames: int, workdir: Path, seed: int, kind: str = "imu",
-              step_weight: float = 100.0) -> Path:
-    run_dir = workdir / ("stage1" if stage == "stand" else STAGE2[kind])
+              step_weight: float = 100.0, env: str = "walk", reference_init: float = 0.0,
+              extra: tuple[str, ...] = ()) -> Path:
+    run_dir = workdir / ("stage1" if stage == "stand"
+                         else STAGE2[kind] + ("_rsi" if reference_init else ""))
     ev = run_dir / "eval.csv"
     if ev.is_file() and pd.read_csv(ev).frames.max() >= frames:
         return run_dir
-    cmd = [sys.executable, "-m", "loco.train", *stage_overrides(stage, workdir, kind, step_weight),
+    cmd = [sys.executable, "-m", "loco.train",
+           *stage_overrides(stage, workdir, kind, step_weight, env, reference_init, extra),
            f"seed={seed}",
            f"total_frames={frames}", "eval_every=10000", f"hydra.run.dir={run_dir}"]
     if (run_dir / "checkpoints" / "last.pt").is_file():
@@ -80,28 +101,43 @@ def main() -> None:
     parser.add_argument("--stand-frames", type=int, default=100_000)
     parser.add_argument("--walk-frames", type=int, default=60_000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workdir", type=Path, default=ROOT / "runs" / "walk_curriculum")
+    parser.add_argument("--workdir", type=Path, default=None)
+    parser.add_argument("--env", choices=["walk", "walk_planar"], default="walk")
+    parser.add_argument("--reference-init", type=float, default=0.0)
+    parser.add_argument("--override", action="append", default=[])
+    parser.add_argument("--name", default=None)
     parser.add_argument("--walk-reward", choices=sorted(STAGE2), default="imu")
     parser.add_argument("--step-weight", type=float, default=100.0)
     args = parser.parse_args()
-    kind, w = args.walk_reward, args.step_weight
+    kind, w, env, rsi = args.walk_reward, args.step_weight, args.env, args.reference_init
+    extra = tuple(args.override)
+    suffix = "" if env == "walk" else "_planar"
+    workdir = (args.workdir or ROOT / "runs" / f"walk_curriculum{suffix}").resolve()
+    suffix += "_rsi" if rsi else ""
     from loco.analysis import gait
     from loco.analysis.rollout import load_rollout, record_rollout
 
-    dirs = {"stand": run_stage("stand", args.stand_frames, args.workdir, args.seed)}
-    dirs["walk"] = run_stage("walk", args.walk_frames, args.workdir, args.seed, kind, w)
-    extra = "" if kind == "imu" else f" --walk-reward {kind} --step-weight {w:g}"
+    dirs = {"stand": run_stage("stand", args.stand_frames, workdir, args.seed, env=env,
+                               extra=extra)}
+    dirs["walk"] = run_stage("walk", args.walk_frames, workdir, args.seed, kind, w, env, rsi,
+                             extra)
+    flags = "" if kind == "imu" else f" --walk-reward {kind} --step-weight {w:g}"
+    flags += ("" if env == "walk" else f" --env {env}") + (f" --reference-init {rsi:g}"
+                                                           if rsi else "")
+    flags += "".join(f" --override {o}" for o in extra)
+    flags += f" --workdir {args.workdir}" if args.workdir else ""
+    flags += f" --name {args.name}" if args.name else ""
     lines = ["# Stand first, then walk: sac_vec on Walk in two stages", "",
              f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
              f"`python benchmarks/walk_curriculum.py --stand-frames {args.stand_frames} "
-             f"--walk-frames {args.walk_frames} --seed {args.seed}{extra}`.", "",
+             f"--walk-frames {args.walk_frames} --seed {args.seed}{flags}`.", "",
              "| stage | overrides | frames | wall s | eval length (steps of 0.01 s) every 10k "
              "frames | training length, end |", "|---|---|---|---|---|---|"]
     rolls = {}
     for stage, d in dirs.items():
         ev, m = pd.read_csv(d / "eval.csv"), pd.read_csv(d / "metrics.csv")
         tail = m.dropna(subset=["episode_length"]).episode_length.tail(10).mean()
-        over = stage_overrides(stage, args.workdir, kind, w)
+        over = stage_overrides(stage, workdir, kind, w, env, rsi, extra)
         lines.append(f"| {stage} | {' '.join(over)} | "
                      f"{int(m.frames.iloc[-1])} | {m.wall_time.iloc[-1]:.0f} | "
                      + ", ".join(f"{x:.0f}" for x in ev.eval_length) + f" | {tail:.0f} |")
@@ -113,7 +149,7 @@ def main() -> None:
     for p in gait.path_table(rolls).itertuples():
         lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
                      f"{p.to_target_m:.2f} |")
-    name = "walk_curriculum" + ("" if kind == "imu" else f"_{kind}")
+    name = args.name or "walk_curriculum" + ("" if kind == "imu" else f"_{kind}") + suffix
     (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -14,10 +14,12 @@ total_frames: 20000       # environment frames to collect in total
 frames_per_batch: 200     # frames per collector batch (one metrics row each)
 eval_every: 5000          # frames between deterministic evaluations (0: never)
 eval_episodes: 5
+eval_env: {}              # env overrides for evaluations, e.g. +eval_env.reference_init=0.0
 checkpoint_every: 5000    # frames between checkpoints (0: only at the end)
 resume: null              # path of a run folder to continue
 checkpoint:
-  buffer: false           # also save the replay buffer (large; needed for exact off-policy resume)
+  buffer: stop            # replay buffer too: stop (at the end and at Ctrl-C/SIGTERM), true (every
+                          #   checkpoint; large), false (never); an off-policy resume needs it
 progress: true            # tqdm progress bar
 
 hydra:

@@ -43,13 +43,15 @@ class LoadedPolicy:
     def make_env(self, seed_offset: int = 2_000_003, single_world: bool = False,
                  **env_overrides: Any):
         """The run's env (with the checkpoint's transform state), `env_overrides` applied
-        to its config; `single_world`: one world of a batched env (evaluation episodes: a
-        rollout of N worlds stops at the first fall and sums the worlds' rewards)."""
+        to its config; `single_world`: the env of training's evaluations (one world of a
+        batched env, as a rollout of N worlds stops at the first fall and sums the worlds'
+        rewards, and the run's `eval_env` overrides)."""
         from loco.envs import make_env
+        from loco.loop.run import eval_env_config
 
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
-        if single_world and "num_worlds" in env_cfg:
-            env_cfg["num_worlds"] = 1
+        if single_world:
+            env_cfg = eval_env_config(env_cfg, self.cfg)
         env_cfg.update(env_overrides)
         return make_env(env_cfg, seed=int(self.cfg.seed) + seed_offset,
                         env_state=self.payload["env_state"])

@@ -286,12 +286,41 @@ def test_step_advance_pays_a_touchdown_its_forward_advance_only_while_upright():
     assert task.touch_xy[2, 0] == pytest.approx(feet[2, 0] - [0.3, 0.1])  # no touchdown
 
 
+def test_upright_progress_pays_metres_toward_the_target_while_upright():
+    task = build_task(env_cfg("walk", 3, reward={"terms": {"upright_progress": 1.0}}))
+    base = MujocoBatchEnv(task, seed=0)
+    base.reset()
+    base.sim.buf["qvel"][:, 0] = [1.0, -0.5, 1.0]  # pelvis_tx: forward, backward, forward
+    task.height0[2] = 10.0  # world 2 is "fallen" (pelvis below 0.9 of its start height)
+    s = task.state(base.sim, np.zeros((3, 22)))
+    heading = s.v_tgt[:, 0] / np.linalg.norm(s.v_tgt, axis=1)  # difficulty 1: straight ahead
+    dt = task.control_dt
+    assert task.reward.compute(s)[:, 0] == pytest.approx(
+        [1.0 * dt * heading[0], -0.5 * dt * heading[1], 0.0], abs=1e-6)
+
+
+def test_walk_reference_init_starts_worlds_mid_gait_moving_forward():
+    env = make_loco_env(env_cfg("walk", 8, reference_init=0.5, reference_init_speed=1.1), seed=3)
+    env.reset()
+    task, q, v = env.task, env.sim.buf["qpos"], env.sim.buf["qvel"]
+    rs, vx = task.ref_start, task.l2m.root_v[0]
+    moving = ~np.isnan(task.start_phase)
+    assert 0 < moving.sum() < 8  # about half the worlds
+    pos, vel = (np.asarray(a) for a in rs.gait.at_phase(task.start_phase[moving]))
+    np.testing.assert_allclose(q[moving][:, rs.q_adr], pos[:, rs.cols], atol=1e-12)
+    np.testing.assert_allclose(v[moving][:, rs.v_adr], vel[:, rs.cols], atol=1e-12)
+    np.testing.assert_allclose(v[moving, vx], 1.1)
+    assert np.allclose(v[~moving], 0.0)  # the rest start from the standing keyframe
+    with pytest.raises(ValueError, match="reference_init=1.5"):
+        make_loco_env(env_cfg("walk", 1, reference_init=1.5), seed=0)
+
+
 def test_step_advance_does_not_pay_the_passive_fall():
     """Zero excitation collapses the body (about 1.1 s); the pelvis velocity bonus pays
     that fall, step_advance does not (benchmarks/results/walk_survival.md)."""
-    terms = {"step_advance": 1.0, "pelvis_velocity_bonus": 1.0}
+    terms = {"step_advance": 1.0, "pelvis_velocity_bonus": 1.0, "upright_progress": 1.0}
     env = make_loco_env(env_cfg("walk", 4, reward={"terms": terms}), seed=1)
-    td, total, done = env.reset(), torch.zeros(4, 2), torch.zeros(4, dtype=torch.bool)
+    td, total, done = env.reset(), torch.zeros(4, 3), torch.zeros(4, dtype=torch.bool)
     for _ in range(300):
         td["action"] = torch.zeros(4, 22)
         nxt = env.step(td)["next"]
@@ -302,6 +331,7 @@ def test_step_advance_does_not_pay_the_passive_fall():
             break
     assert done.all()
     assert total[:, 1].min() > 10 * total[:, 0].max() and total[:, 0].max() < 0.1
+    assert total[:, 2].max() < 0.0  # upright_progress: the collapse goes backward (-0.5 m)
 
 
 def test_imu_terms_read_a_reference_from_the_config():

@@ -291,13 +291,14 @@ def test_reference_init_starts_mid_gait_on_the_ground_at_the_drawn_phase(phase0)
     start = task.phase_at(np.zeros(6))  # = (phase0 + drawn phase) % 1: pose, target, obs agree
     np.testing.assert_allclose(start, (phase0 + task.phase_off) % 1.0)
     pos, vel = (np.asarray(a) for a in task.gait.at_phase(start))
-    np.testing.assert_allclose(q[:, task.init_q], pos[:, task.init_cols], atol=1e-12)
-    np.testing.assert_allclose(v[:, task.init_v], vel[:, task.init_cols], atol=1e-12)
+    rs = task.ref_start
+    np.testing.assert_allclose(q[:, rs.q_adr], pos[:, rs.cols], atol=1e-12)
+    np.testing.assert_allclose(v[:, rs.v_adr], vel[:, rs.cols], atol=1e-12)
     np.testing.assert_allclose(v[:, task.l2m.root_v[0]], 1.3)
     keyframe = _amputee(1).task
-    ground = keyframe._lowest(keyframe.initial_state(np.array([0]))[0][0])
+    ground = rs._lowest(keyframe.initial_state(np.array([0]))[0][0])
     for i in range(6):  # the keyframe's ground clearance, whatever the leg angles
-        assert task._lowest(q[i]) == pytest.approx(ground, abs=1e-9)
+        assert rs._lowest(q[i]) == pytest.approx(ground, abs=1e-9)
     sc = td["obs", "phase"].numpy()
     np.testing.assert_allclose(sc, np.stack([np.sin(2 * np.pi * start),
                                              np.cos(2 * np.pi * start)], 1), atol=1e-6)

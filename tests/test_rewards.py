@@ -75,6 +75,12 @@ def test_step_advance_reads_the_task_state():
     assert TERMS["step_advance"](S(step_advance=np.array([0.4, 0.0]))).tolist() == [0.4, 0.0]
 
 
+def test_upright_progress_reads_the_task_state():
+    """The Walk task computes it (tests/test_envs.py); the term passes it on."""
+    s = S(upright_progress=np.array([0.012, -0.003]))
+    assert TERMS["upright_progress"](s).tolist() == [0.012, -0.003]
+
+
 def test_imu_terms_absolute_deviation_wrapped():
     s = S(imu_rpy=a([0.1, -0.2, 3.1]), imu_ref_rpy=a([0.3, 0.2, -3.1]))
     assert TERMS["imu_roll"](s)[0] == pytest.approx(-0.2)

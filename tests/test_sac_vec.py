@@ -111,6 +111,24 @@ def test_nstep_target_on_hand_made_segment():
     torch.testing.assert_close(g1[0, :4, 0], torch.tensor([1 + 5.0, 2 + 10, 3 + 15, 4.0]))
 
 
+def test_nstep_entropy_bonus_ignores_saturated_stored_actions():
+    """The intermediate steps' entropy bonus comes from fresh samples at their states, so a
+    stored action at the box edge (a muscle at exactly 0 or 1) cannot blow up the target."""
+    actor, critic = nets(heads=2)
+    loss = VectorSACLoss(actor, critic, term_names=["a"], weights=[1.0], gamma=0.9,
+                         n_steps=3, alpha_init=0.5, action_spec=SPEC)
+    seg = transitions(4 * 6).reshape(4, 6)
+    mask = torch.ones(4, 6, dtype=torch.bool)
+    edge = seg.clone()
+    edge["action"] = torch.sign(edge["action"]).clamp_min(0) * 2 - 1  # exactly -1 or +1
+    torch.manual_seed(7)
+    inside = loss._targets(seg.reshape(-1), mask)
+    torch.manual_seed(7)
+    at_edge = loss._targets(edge.reshape(-1), mask)
+    assert torch.isfinite(at_edge).all()
+    torch.testing.assert_close(at_edge, inside)
+
+
 def test_value_rescaling_inverts_exactly():
     h = value_transform(1e-3)
     x = torch.cat([torch.linspace(-1e4, 1e4, 2001, dtype=torch.float64),

@@ -33,10 +33,10 @@ def test_teacher_without_buffer_is_refused(tmp_path):
 
     teacher_dir = tmp_path / "teacher"
     train_in_process(make_cfg("+algo=sac_vec", "env=walk", *SMALL, "total_frames=100",
-                              "env.obs_exclude=[v_tgt]"), teacher_dir)
+                              "env.obs_exclude=[v_tgt]", "checkpoint.buffer=false"), teacher_dir)
     import torch
 
-    with pytest.raises(ValueError, match="checkpoint.buffer=true"):
+    with pytest.raises(ValueError, match="checkpoint.buffer=stop"):
         load_teacher(teacher_dir, torch.device("cpu"))
 
 

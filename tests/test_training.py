@@ -87,6 +87,51 @@ def test_resume_restores_everything_and_continues(trained_sac, tmp_path):
     assert frames == list(range(100, 1001, 100))
 
 
+def test_default_saves_the_buffer_only_at_the_end_and_resumes_with_it(tmp_path):
+    """checkpoint.buffer=stop (default): periodic checkpoints are light, the last one (end of
+    run, Ctrl-C, SIGTERM) carries the buffer; a light copy without it resumes empty, warned."""
+    import shutil
+
+    run_dir = tmp_path / "run"
+    args = ["+algo=sac", *SAC_FAST, "eval_every=0", "checkpoint_every=100"]
+    saved = []
+    from loco.loop import checkpoint as ckpt
+
+    original = ckpt.save_buffer
+    try:
+        ckpt.save_buffer = lambda b, d, f: saved.append(f) or original(b, d, f)
+        train_in_process(make_cfg(*args, "total_frames=400"), run_dir)
+    finally:
+        ckpt.save_buffer = original
+    assert saved == [400], "only the final checkpoint wrote the buffer"
+    raw = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
+    assert (run_dir / "checkpoints" / raw["buffer_dir"]).is_dir()
+    light = tmp_path / "light"
+    shutil.copytree(run_dir, light, ignore=shutil.ignore_patterns("buffer_*"))
+    run2 = train_in_process(prepare_config(make_cfg(*args, "total_frames=500",
+                                                    f"resume={run_dir}")), run_dir)
+    assert len(run2.buffer) == 500, "buffer restored from the final checkpoint, then extended"
+    with pytest.warns(UserWarning, match="empty buffer"):
+        run3 = train_in_process(prepare_config(make_cfg(*args, "total_frames=500",
+                                                        f"resume={light}")), light)
+    assert len(run3.buffer) == 100
+    with pytest.raises(ValueError, match="checkpoint.buffer='sometimes'"):
+        train_in_process(make_cfg(*args, "total_frames=100", "checkpoint.buffer=sometimes"),
+                         tmp_path / "bad")
+
+
+def test_eval_env_overrides_reach_evaluations_only(tmp_path):
+    from loco.loop.run import Run, eval_env_config
+
+    cfg = make_cfg("+algo=sac", "env=walk", "env.num_worlds=4", "+env.reference_init=0.5",
+                   "+eval_env.reference_init=0.0")
+    run = Run(cfg=cfg, dir=tmp_path, device=torch.device("cpu"))
+    train_env, eval_env = run.env_fn(0).args[0], run.env_fn(0, single_world=True).args[0]
+    assert (train_env["num_worlds"], train_env["reference_init"]) == (4, 0.5)
+    assert (eval_env["num_worlds"], eval_env["reference_init"]) == (1, 0.0)
+    assert eval_env_config({"x": 1}, make_cfg("+algo=sac")) == {"x": 1}
+
+
 def test_resume_with_another_config_names_the_keys(trained_sac):
     _, run_dir, _ = trained_sac
     cfg = make_cfg("+algo=sac", *SAC_FAST, "algo.gamma=0.5", f"resume={run_dir}")

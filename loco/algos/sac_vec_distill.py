@@ -4,8 +4,8 @@ buffer, v ~ N(0, noise_std) in place of the field), then RL fine-tuning of the s
 `sac_vec`'s loop on the configured env (difficulty 1 by default).
 
 The teacher run must have left the field out (`env.obs_exclude=[v_tgt]`) and saved its
-buffer (`checkpoint.buffer=true`). A run stopped during distillation redoes it on resume;
-afterwards `run.extra["distilled"]` skips it.
+buffer (`checkpoint.buffer=stop`, the default, or `true`). A run stopped during
+distillation redoes it on resume; afterwards `run.extra["distilled"]` skips it.
 """
 
 from __future__ import annotations
@@ -38,7 +38,8 @@ def load_teacher(run_dir: str | Path, device: torch.device, batch_size: int | No
     payload = load_file(run_dir / "checkpoints" / "last.pt")
     if not payload.get("buffer_dir"):
         raise ValueError(f"teacher run {run_dir} saved no replay buffer; train it with "
-                         "checkpoint.buffer=true (distillation samples the teacher's states).")
+                         "checkpoint.buffer=stop (the default) or true, to its end (distillation "
+                         "samples the teacher's states).")
     env = make_env(tcfg.env, seed=0, env_state=payload["env_state"])
     modules = sac_vec.build(tcfg, env)
     teacher = sac_vec.make_loss(tcfg, modules, env)

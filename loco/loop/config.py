@@ -17,6 +17,7 @@ RESUMABLE_KEYS = (
     "device",
     "eval_every",
     "eval_episodes",
+    "eval_env",
     "checkpoint_every",
     "checkpoint",
     "logger",

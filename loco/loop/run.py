@@ -13,6 +13,7 @@ import random
 import signal
 import threading
 import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,6 +74,7 @@ class Run:
     def open(cls, cfg: DictConfig, run_dir: Path) -> Run:
         """Create the folder (fresh run) or read its last checkpoint (resume)."""
         run = cls(cfg=cfg, dir=Path(run_dir), device=resolve_device(cfg.device))
+        _buffer_mode(cfg)  # a bad checkpoint.buffer fails now, not at the first checkpoint
         if cfg.get("num_threads"):
             torch.set_num_threads(int(cfg.num_threads))
         run.dir.mkdir(parents=True, exist_ok=True)
@@ -104,10 +106,11 @@ class Run:
 
     def env_fn(self, seed_offset: int = 0, single_world: bool = False) -> functools.partial:
         """Picklable env factory for collectors (worker processes build their own env);
-        `single_world` builds one world of a batched env (evaluation episodes)."""
+        `single_world` builds the evaluation env: one world of a batched env, with the
+        `eval_env` overrides (e.g. `+eval_env.reference_init=0`: evaluate from standing)."""
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
-        if single_world and "num_worlds" in env_cfg:
-            env_cfg["num_worlds"] = 1
+        if single_world:
+            env_cfg = eval_env_config(env_cfg, self.cfg)
         seed = int(self.cfg.seed) + seed_offset + self.frames
         return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
 
@@ -141,7 +144,12 @@ class Run:
         _load_named(self.optims, p["optims"], "optimiser")
         ckpt.set_rng_state(p["rng"])
         if buffer is not None and p.get("buffer_dir"):
-            buffer.loads(self.ckpt_dir / p["buffer_dir"])
+            folder = self.ckpt_dir / p["buffer_dir"]
+            if folder.is_dir():
+                buffer.loads(folder)
+            else:  # a light copy of the run (checkpoints/last.pt only)
+                warnings.warn(f"{folder} (the replay buffer last.pt refers to) is missing; "
+                              "resuming with an empty buffer", stacklevel=2)
 
     def collector(
         self, policy: TensorDictModuleBase, random_frames: int = 0, until: int | None = None
@@ -196,7 +204,7 @@ class Run:
         if _crossed(before, self.frames, every_eval) or (self.done and every_eval > 0):
             result = self.evaluate()
         if _crossed(before, self.frames, every_ckpt) or self.done:
-            self.save()
+            self.save(final=self.done)
         self._clock = time.perf_counter()  # eval/checkpoint time is not counted as fps
         if self.stop_requested:  # between batches: modules, optimisers and counters agree
             raise StopRequested(f"SIGTERM at frame {self.frames}")
@@ -243,11 +251,13 @@ class Run:
             payload["rng"] = ckpt.rng_state()
         return payload
 
-    def save(self) -> Path:
-        """Write checkpoints/last.pt (and the replay buffer when checkpoint.buffer=true)."""
+    def save(self, final: bool = False) -> Path:
+        """Write checkpoints/last.pt, with the replay buffer at every checkpoint
+        (`checkpoint.buffer=true`) or only at the run's end and at a stop (`stop`, default)."""
         payload = self._payload_now()
         keep: set[str] = set()
-        if self.buffer is not None and self.cfg.checkpoint.get("buffer", False):
+        mode = _buffer_mode(self.cfg)
+        if self.buffer is not None and (mode == "always" or (mode == "stop" and final)):
             payload["buffer_dir"] = ckpt.save_buffer(self.buffer, self.ckpt_dir, self.frames)
             keep.add(payload["buffer_dir"])
         path = self.ckpt_dir / "last.pt"
@@ -301,6 +311,28 @@ def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -
     return out
 
 
+def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
+    """The env config evaluations use: one world, `cfg.eval_env` applied on top."""
+    out = dict(env_cfg)
+    if "num_worlds" in out:
+        out["num_worlds"] = 1
+    extra = cfg.get("eval_env") or {}
+    out.update(OmegaConf.to_container(extra, resolve=True) if isinstance(extra, DictConfig)
+               else dict(extra))
+    return out
+
+
+def _buffer_mode(cfg: DictConfig) -> str:
+    """`checkpoint.buffer`: true -> "always", "stop" -> "stop", false -> "never"."""
+    mode = cfg.checkpoint.get("buffer", False)
+    if mode is True or mode is False:
+        return "always" if mode else "never"
+    if str(mode) != "stop":
+        raise ValueError(f"checkpoint.buffer={mode!r}: use true (every checkpoint), stop (at "
+                         "the end and when stopped, the default) or false (never)")
+    return "stop"
+
+
 class StopRequested(KeyboardInterrupt):
     """Raised by `Run.record` after a SIGTERM (a scheduler's pre-emption, `kill <pid>`)."""
 
@@ -320,7 +352,7 @@ def run_recipe(cfg: DictConfig) -> Run:
     try:
         recipe.train(cfg, run)
     except KeyboardInterrupt:
-        path = run.save()
+        path = run.save(final=True)
         print(f"\ninterrupted at frame {run.frames}; checkpoint {path}; continue with "
               f"`python -m loco.train resume={run.dir}`", flush=True)
         raise

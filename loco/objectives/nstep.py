@@ -5,9 +5,9 @@ A segment is `[B, L]` consecutive transitions of one episode, the valid ones fir
 
     G_t = sum_{k<m_t} gamma^k (r_{t+k} + [k>=1] bonus_{t+k}) + gamma^m_t (1 - term) V_{t+m_t-1}
 
-where V_j is the value of transition j's next state and `bonus` (e.g. the entropy bonus of
-the stored action under the current policy) is paid only at intermediate steps, so n=1
-gives the one-step target exactly.
+where V_j is the value of transition j's next state and `bonus` (e.g. SAC's entropy bonus
+-alpha log pi(a|s_{t+k}) of a fresh action sample at that state) is paid only at
+intermediate steps, so n=1 gives the one-step target exactly.
 """
 
 from __future__ import annotations

@@ -98,10 +98,10 @@ class VectorSACLoss(SACLoss):
             next_action, next_log_prob = compute_rsample_log_prob(
                 self.actor_network.get_dist(next_td)
             )
-            stored_log_prob = None
-            if self.n_steps > 1:  # entropy of the stored actions, paid at intermediate steps
-                dist = self.actor_network.get_dist(flat)
-                stored_log_prob = dist.log_prob(flat.get(self.tensor_keys.action))
+            state_log_prob = None
+            if self.n_steps > 1:  # entropy at the intermediate states, from a fresh sample:
+                # the stored action's log-prob diverges at a saturated (0/1) excitation
+                _, state_log_prob = compute_rsample_log_prob(self.actor_network.get_dist(flat))
         next_td.set(self.tensor_keys.action, next_action)
         q_next = self.h.inverse(self._q(next_td, self.target_qvalue_network_params)).min(0)[0]
         boot = self._entropy_to_heads(q_next, -alpha * next_log_prob.reshape(-1))
@@ -114,8 +114,9 @@ class VectorSACLoss(SACLoss):
         if self.entropy_head:
             rewards = torch.cat([rewards, torch.zeros_like(rewards[:, :1])], -1)
         bonus = None
-        if stored_log_prob is not None:
-            bonus = self._entropy_to_heads(torch.zeros_like(boot), -alpha * stored_log_prob)
+        if state_log_prob is not None:
+            bonus = self._entropy_to_heads(torch.zeros_like(boot),
+                                           -alpha * state_log_prob.reshape(-1))
             bonus = bonus.view(B, L, -1)
         terminated = flat.get(("next", self.tensor_keys.terminated)).reshape(B, L)
         returns = segment_nstep_targets(

@@ -34,43 +34,13 @@ from collections.abc import Mapping
 from types import SimpleNamespace
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
-
-
-class _InlineGait:
-    """A reference cycle given inline in the config (tests, quick experiments)."""
-
-    def __init__(self, raw: Mapping[str, Any], dt: float) -> None:
-        self.dt = dt
-        self.names = list(raw["names"])
-        self.positions = np.asarray(raw["positions"], float)
-        self.velocities = np.asarray(raw["velocities"], float)
-
-    def at_phase(self, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        i = np.floor(np.asarray(phase) * len(self.positions)).astype(int) % len(self.positions)
-        return self.positions[i], self.velocities[i]
-
-
-def load_gait(cfg: Mapping[str, Any]):
-    """The reference gait cycle (see module docs)."""
-    dt = float(cfg.get("control_dt", 0.01))
-    if cfg.get("gait_reference_array") is not None:
-        return _InlineGait(cfg["gait_reference_array"], dt)
-    try:
-        from loco.data.reference import load_gait_reference
-    except ImportError as e:
-        raise ImportError(f"the imitation terms need a reference gait: loco.data is not "
-                          f"available ({e}); set env.gait_reference_array") from e
-    ref = load_gait_reference(cfg.get("gait_reference"))
-    if abs(float(ref.dt) - dt) > 1e-9:
-        raise ValueError(f"gait reference dt={ref.dt} differs from the control step {dt}")
-    return ref
+from loco.envs.tasks.reference_start import ReferenceStart, load_gait
 
 
 class AmputeeWalkTask(Task):
@@ -102,17 +72,7 @@ class AmputeeWalkTask(Task):
         self.mot_peak = np.abs(gain * gear)
         self.prev_x = np.zeros(n)
         self.phase_off = np.zeros(n)  # per-world start phase (reference initialisation)
-        self.ref_init = float(cfg.get("reference_init", 0.0) or 0.0)
-        if not 0.0 <= self.ref_init <= 1.0:
-            raise ValueError(f"env.reference_init={self.ref_init} is a probability in [0, 1]")
-        self.ref_speed = float(cfg.get("reference_init_speed", 1.2))
-        init = [j for j in self.gait.names if j in body.joints]
-        self.init_cols = np.array([self.gait.names.index(j) for j in init], int)
-        self.init_q = np.array([m.joint(j).qposadr[0] for j in init], int)
-        self.init_v = np.array([m.joint(j).dofadr[0] for j in init], int)
-        self._scratch = mujoco.MjData(m)
-        self._body_geoms = np.flatnonzero((m.geom_bodyid != 0)
-                                          & ((m.geom_contype | m.geom_conaffinity) != 0))
+        self.ref_start = ReferenceStart(cfg, m, body, self.l2m, self.gait)
         nm = len(self.mus)
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
@@ -130,32 +90,11 @@ class AmputeeWalkTask(Task):
         reference index): ``phase0`` plus the world's reference-initialised start."""
         return (steps * self.control_dt / self.period + self.phase0 + self.phase_off) % 1.0
 
-    def _lowest(self, qpos: np.ndarray) -> float:
-        """Height of the body's lowest collision point (bounding spheres) at ``qpos``."""
-        d = self._scratch
-        d.qpos[:] = qpos
-        mujoco.mj_kinematics(self.model, d)
-        g = self._body_geoms
-        return float((d.geom_xpos[g, 2] - self.model.geom_rbound[g]).min())
-
     def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qpos, qvel, act = super().initial_state(idx)
         self.phase_off[idx] = 0.0
-        if self.ref_init <= 0.0:
-            return qpos, qvel, act
-        rows = np.flatnonzero(self.rng.random(len(idx)) < self.ref_init)
-        if len(rows):
-            phase = self.rng.random(len(rows))
-            pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + self.phase0) % 1.0))
-            ty = self.l2m.root_q[1]
-            vx = self.l2m.root_v[0]
-            for r, i in enumerate(rows):
-                clearance = self._lowest(qpos[i])
-                qpos[i, self.init_q] = pos[r, self.init_cols]
-                qvel[i, self.init_v] = vel[r, self.init_cols]
-                qvel[i, vx] = self.ref_speed
-                qpos[i, ty] += clearance - self._lowest(qpos[i])
-            self.phase_off[np.asarray(idx)[rows]] = phase
+        rows, phase = self.ref_start.apply(qpos, qvel, self.rng, self.phase0)
+        self.phase_off[np.asarray(idx)[rows]] = phase
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:

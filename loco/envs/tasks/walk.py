@@ -13,9 +13,16 @@ velocity, target velocity at the pelvis), head/feet positions relative to the pe
 (Eq. 11), ``action``, and the pelvis IMU roll/pitch/yaw with the reference at each world's
 time (Eq. 10), and for ``step_advance`` the forward advance of a foot at its touchdown since its
 previous one (``step_advance``, [N]; paid while the pelvis is above ``step_upright`` of
-its height at reset). The IMU reference is read from ``imu_reference_array`` ([T, 3] roll, pitch,
-yaw, rad, at 100 Hz) when given, else ``loco.data.reference.load_imu_reference(
-imu_reference)``; it is only loaded when an ``imu_*`` term is in the reward.
+its height at reset), and for ``upright_progress`` the metres the pelvis moved along the
+target direction in this step, under the same upright gate. The IMU reference is read from
+``imu_reference_array`` ([T, 3] roll, pitch, yaw, rad, at 100 Hz) when given, else
+``loco.data.reference.load_imu_reference(imu_reference)``; it is only loaded when an
+``imu_*`` term is in the reward.
+
+``+env.reference_init=p`` starts a reset world mid-gait with probability p (reference state
+initialisation, `loco.envs.tasks.reference_start`; ``+env.reference_init_speed``, 1.2 m/s,
+and ``+env.gait_reference`` as for AmputeeWalk): not in paper 000, a way to show the agent
+walking states it cannot reach from standing.
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
+from loco.envs.tasks.reference_start import ReferenceStart
 from loco.envs.tasks.stand import leg_joint_angles, posture
 from loco.envs.vtgt import VTgtField
 
@@ -76,6 +84,7 @@ class WalkTask(Task):
         self.l2m = L2MBody(body)
         m = self.model
         self.stepping = "step_advance" in self.reward.names
+        self.progress = "upright_progress" in self.reward.names
         # gather xpos only if needed
         self.positions = self.stepping or "crossing_legs" in self.reward.names
         if self.positions:
@@ -105,6 +114,8 @@ class WalkTask(Task):
         self.height0, self.prev_angles = np.zeros(n), np.zeros((n, 8))
         self.step_upright = float(cfg.get("step_upright", 0.9))
         self.touch_xy = np.zeros((n, 2, 2))  # (right, left) foot at its last touchdown
+        self.ref_start = ReferenceStart(cfg, m, body, self.l2m)
+        self.start_phase = np.full(n, np.nan)  # reference phase of a mid-gait start, else NaN
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
             "r_leg": (44, lambda s: s.q["r_leg"]),
@@ -119,6 +130,13 @@ class WalkTask(Task):
     def _pose(self, q: dict[str, np.ndarray]) -> np.ndarray:
         rq = q["root_q"]  # OpenSim: x forward, z right -> pose (x, y = left, yaw)
         return np.stack([rq[:, 0], -rq[:, 2], rq[:, 5]], 1)
+
+    def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        qpos, qvel, act = super().initial_state(idx)
+        rows, phase = self.ref_start.apply(qpos, qvel, self.rng)
+        self.start_phase[idx] = np.nan
+        self.start_phase[np.asarray(idx)[rows]] = phase
+        return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
         super().reset(sim, idx)
@@ -140,11 +158,12 @@ class WalkTask(Task):
         (`touch` [N, 2]), since its previous touchdown, summed over the feet; 0 unless the
         pelvis is upright. Not in paper 000: a forward incentive that pays steps, not the
         forward fall."""
-        speed = np.linalg.norm(v_tgt, axis=1, keepdims=True)
-        heading = np.divide(v_tgt, speed, out=np.zeros_like(v_tgt), where=speed > 1e-6)
-        adv = np.einsum("nfi,ni->nf", feet - self.touch_xy, heading)
-        upright = height >= self.step_upright * self.height0
-        return np.where(touch, adv, 0.0).sum(1) * upright
+        adv = np.einsum("nfi,ni->nf", feet - self.touch_xy, _heading(v_tgt))
+        return np.where(touch, adv, 0.0).sum(1) * self._upright(height)
+
+    def _upright(self, height: np.ndarray) -> np.ndarray:
+        """Pelvis above `step_upright` of its height at reset: the gate of the forward terms."""
+        return height >= self.step_upright * self.height0
 
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         q = self.l2m.compute(sim.buf)
@@ -173,6 +192,9 @@ class WalkTask(Task):
             rel["feet_xy"] = self._feet_xy(sim.buf["xpos"])
             rel["step_advance"] = self._step_advance(rel["feet_xy"], touchdown, v_tgt,
                                                      q["pelvis"][:, 0])
+        if self.progress:  # metres moved along the target direction this step, if upright
+            rel["upright_progress"] = (np.einsum("ni,ni->n", v_body, _heading(v_tgt)) * dt
+                                       * self._upright(q["pelvis"][:, 0]))
         return SimpleNamespace(
             n=self.n, q=q, pose=pose, action=action, v_body=v_body, v_tgt=v_tgt,
             v_tgt_field=self.field.local(pose), contact=contact, touchdown=touchdown,
@@ -199,3 +221,9 @@ class WalkTask(Task):
         if self.stepping:
             self.touch_xy = np.where(s.touchdown[..., None], s.feet_xy, self.touch_xy)
         self.contact = s.contact
+
+
+def _heading(v_tgt: np.ndarray) -> np.ndarray:
+    """Unit vectors [N, 2] along the target velocity (0 where it vanishes)."""
+    speed = np.linalg.norm(v_tgt, axis=1, keepdims=True)
+    return np.divide(v_tgt, speed, out=np.zeros_like(v_tgt), where=speed > 1e-6)

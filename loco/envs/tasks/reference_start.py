@@ -1,0 +1,105 @@
+"""Reference gait cycle and reference state initialisation (DeepMimic, Peng et al. 2018).
+
+A reset world starts, with probability ``reference_init``, at a uniformly drawn phase of the
+reference cycle: the joints the reference and the body share at the reference angles and
+velocities, the pelvis moving forward at ``reference_init_speed`` (m/s) and lifted or
+lowered so that its lowest point keeps the keyframe's ground clearance. Used by the
+AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
+(mid-gait starts for paper 000's agent; not in that paper).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from loco.envs.body import BodySpec
+from loco.envs.l2m_state import L2MBody
+
+
+class _InlineGait:
+    """A reference cycle given inline in the config (tests, quick experiments)."""
+
+    def __init__(self, raw: Mapping[str, Any], dt: float) -> None:
+        self.dt = dt
+        self.names = list(raw["names"])
+        self.positions = np.asarray(raw["positions"], float)
+        self.velocities = np.asarray(raw["velocities"], float)
+
+    def at_phase(self, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        i = np.floor(np.asarray(phase) * len(self.positions)).astype(int) % len(self.positions)
+        return self.positions[i], self.velocities[i]
+
+
+def load_gait(cfg: Mapping[str, Any]):
+    """The reference gait cycle: ``gait_reference_array`` ({names, positions [T, J],
+    velocities [T, J]} at the control step) if given, else
+    ``loco.data.reference.load_gait_reference(gait_reference)``."""
+    dt = float(cfg.get("control_dt", 0.01))
+    if cfg.get("gait_reference_array") is not None:
+        return _InlineGait(cfg["gait_reference_array"], dt)
+    try:
+        from loco.data.reference import load_gait_reference
+    except ImportError as e:
+        raise ImportError(f"a reference gait is needed: loco.data is not "
+                          f"available ({e}); set env.gait_reference_array") from e
+    ref = load_gait_reference(cfg.get("gait_reference"))
+    if abs(float(ref.dt) - dt) > 1e-9:
+        raise ValueError(f"gait reference dt={ref.dt} differs from the control step {dt}")
+    return ref
+
+
+class ReferenceStart:
+    """Puts reset worlds mid-gait (see module docs); ``prob`` 0 leaves every reset as is."""
+
+    def __init__(self, cfg: Mapping[str, Any], model: mujoco.MjModel, body: BodySpec,
+                 l2m: L2MBody, gait: Any = None) -> None:
+        self.prob = float(cfg.get("reference_init", 0.0) or 0.0)
+        if not 0.0 <= self.prob <= 1.0:
+            raise ValueError(f"env.reference_init={self.prob} is a probability in [0, 1]")
+        if self.prob <= 0.0:
+            return
+        self.gait = gait if gait is not None else load_gait(cfg)
+        self.speed = float(cfg.get("reference_init_speed", 1.2))
+        self.model, self.l2m = model, l2m
+        shared = [j for j in self.gait.names if j in body.joints]
+        if not shared:
+            raise KeyError(f"the reference gait's joints {self.gait.names} are none of the "
+                           f"body's ({body.joints}): env.reference_init needs shared joints")
+        self.cols = np.array([self.gait.names.index(j) for j in shared], int)
+        self.q_adr = np.array([model.joint(j).qposadr[0] for j in shared], int)
+        self.v_adr = np.array([model.joint(j).dofadr[0] for j in shared], int)
+        self._scratch = mujoco.MjData(model)
+        self._geoms = np.flatnonzero((model.geom_bodyid != 0)
+                                     & ((model.geom_contype | model.geom_conaffinity) != 0))
+
+    def _lowest(self, qpos: np.ndarray) -> float:
+        """Height of the body's lowest collision point (bounding spheres) at ``qpos``."""
+        d = self._scratch
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, d)
+        g = self._geoms
+        return float((d.geom_xpos[g, 2] - self.model.geom_rbound[g]).min())
+
+    def apply(self, qpos: np.ndarray, qvel: np.ndarray, rng: np.random.Generator,
+              phase0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Move some rows of (qpos, qvel) [k, nq/nv] mid-gait in place; returns those rows
+        and their drawn phases (the reference is read at ``phase + phase0``)."""
+        if self.prob <= 0.0:
+            return np.zeros(0, int), np.zeros(0)
+        rows = np.flatnonzero(rng.random(len(qpos)) < self.prob)
+        phase = rng.random(len(rows))
+        if not len(rows):
+            return rows, phase
+        pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
+        ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
+        for r, i in enumerate(rows):
+            clearance = self._lowest(qpos[i])
+            qpos[i, self.q_adr] = pos[r, self.cols]
+            qvel[i, self.v_adr] = vel[r, self.cols]
+            qvel[i, vx] = self.speed
+            qpos[i, ty] += clearance - self._lowest(qpos[i])
+        return rows, phase
