@@ -1,9 +1,10 @@
 """`python -m loco.evaluate run=<run dir> [episodes=N] [checkpoint=best|last] [device=cpu]
-[video=true] [video_steps=N] [video_fps=F]`.
+[out=<csv>] [video=true] [video_steps=N] [video_fps=F]`.
 
 Rebuilds the run's policy from its saved config, loads the best checkpoint (or the last
 when no evaluation has produced one), runs deterministic episodes and writes
-`evaluation.csv` (one row per call) into the run folder. With `video=true` it also rolls
+`evaluation.csv` (one row per call) into the run folder, or to `out` (e.g. to leave a
+committed run folder as it is). With `video=true` it also rolls
 out one deterministic episode (`rollouts/video.npz`, `loco.analysis.rollout`) and renders
 it offscreen to `video.mp4` (`video.gif` without imageio-ffmpeg) with the muscles coloured
 by excitation (`loco.analysis.video`; headless: `MUJOCO_GL=egl`, README "Analysis").
@@ -26,8 +27,8 @@ from loco.loop.evaluation import evaluate_policy
 from loco.loop.metrics import CsvTable
 
 USAGE = ("usage: python -m loco.evaluate run=<run dir> [episodes=N] [checkpoint=best|last] "
-         "[device=cpu] [video=true] [video_steps=N] [video_fps=F]")
-ARGS = {"run", "episodes", "checkpoint", "device", "video", "video_steps", "video_fps"}
+         "[device=cpu] [out=<csv>] [video=true] [video_steps=N] [video_fps=F]")
+ARGS = {"run", "episodes", "checkpoint", "device", "out", "video", "video_steps", "video_fps"}
 
 
 @dataclass
@@ -91,9 +92,11 @@ def load_policy(run: str | Path, checkpoint: str = "auto", device: str = "cpu"
 
 
 def evaluate_run(
-    run: str | Path, episodes: int = 10, checkpoint: str = "auto", device: str = "cpu"
+    run: str | Path, episodes: int = 10, checkpoint: str = "auto", device: str = "cpu",
+    out: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Evaluate a run folder's policy; returns (and appends to evaluation.csv) the result."""
+    """Evaluate a run folder's policy; returns the result and appends it to `out`
+    (default `<run>/evaluation.csv`)."""
     loaded = load_policy(run, checkpoint, device)
     env = loaded.make_env(single_world=True)  # as training's evaluations
     result = evaluate_policy(
@@ -102,7 +105,7 @@ def evaluate_run(
     )
     env.close()
     row = {"frames": int(loaded.payload["frames"]), "checkpoint": loaded.checkpoint, **result}
-    CsvTable(Path(run) / "evaluation.csv").append(row)
+    CsvTable(Path(out) if out else Path(run) / "evaluation.csv").append(row)
     return row
 
 
@@ -116,7 +119,8 @@ def main(argv: list[str] | None = None) -> None:
     if "run" not in args or unknown:
         raise SystemExit(f"{USAGE}\n(unknown arguments: {sorted(unknown)})" if unknown else USAGE)
     checkpoint, device = str(args.get("checkpoint", "auto")), str(args.get("device", "cpu"))
-    row = evaluate_run(args.run, int(args.get("episodes", 10)), checkpoint, device)
+    row = evaluate_run(args.run, int(args.get("episodes", 10)), checkpoint, device,
+                       args.get("out"))
     print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
     if _flag(args.get("video", False)):
         from loco.analysis.rollout import RunFolderError, record_rollout

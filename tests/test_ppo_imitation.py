@@ -113,6 +113,11 @@ def test_clipped_normal_closed_forms():
     assert bool(((s >= LOW) & (s <= HIGH)).all())
     assert float((s[:, 0] == 0).float().mean()) == pytest.approx(float(n.cdf(LOW)[0]), abs=0.01)
     assert torch.allclose(d.deterministic_sample[0], torch.tensor([0.2, 1.0, -0.5, 0.0]))
+    # the mean is E[clip(x)] (not the clamped mode), smooth in loc outside the box too
+    torch.testing.assert_close(d.mean[0], s.mean(0), atol=0.03, rtol=0)  # MC error ~0.008
+    loc_out = loc.clone().requires_grad_(True)
+    ClippedNormal(loc_out, scale, LOW, HIGH).mean[0, 1].backward()
+    assert float(loc_out.grad[0, 1]) > 0.05  # loc 1.3 above the box: the clamp's grad is 0
 
 
 # ---- learning on a tiny bounded task -------------------------------------------------------

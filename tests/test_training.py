@@ -139,12 +139,18 @@ def test_resume_with_another_config_names_the_keys(trained_sac):
         prepare_config(cfg)
 
 
-def test_evaluate_loads_best_checkpoint(trained_sac):
+def test_evaluate_loads_best_checkpoint(trained_sac, tmp_path):
     _, run_dir, _ = trained_sac
     row = evaluate_run(run_dir, episodes=2)
     assert row["checkpoint"] == "best" and row["eval_episodes"] == 2
     assert row["eval_length"] == 200
     assert len(pd.read_csv(run_dir / "evaluation.csv")) >= 1
+    n = len(pd.read_csv(run_dir / "evaluation.csv"))
+    from loco.evaluate import main
+
+    main([f"run={run_dir}", "episodes=1", f"out={tmp_path / 'elsewhere.csv'}"])
+    assert len(pd.read_csv(run_dir / "evaluation.csv")) == n  # the run folder is left as is
+    assert len(pd.read_csv(tmp_path / "elsewhere.csv")) == 1
 
 
 def test_multi_process_collector_trains(tmp_run):

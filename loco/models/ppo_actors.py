@@ -27,6 +27,7 @@ serves the amputee (motors are the body YAML's ``motors``, the last two controls
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch
@@ -225,7 +226,14 @@ class ClippedNormal(D.Distribution):
 
     @property
     def mean(self) -> torch.Tensor:
-        return self.mode
+        """E[clip(x)] in closed form: smooth in mu even outside the box (the clamped mode's
+        gradient vanishes there, which stalled the BC prior's regression)."""
+        mu, sigma = self.normal.loc, self.normal.scale
+        a, b = (self.low - mu) / sigma, (self.high - mu) / sigma
+        cdf_a, cdf_b = torch.special.ndtr(a), torch.special.ndtr(b)
+        pdf = lambda z: torch.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)  # noqa: E731
+        return (self.low * cdf_a + self.high * (1 - cdf_b) + mu * (cdf_b - cdf_a)
+                + sigma * (pdf(a) - pdf(b)))
 
     @property
     def mode(self) -> torch.Tensor:
