@@ -143,6 +143,10 @@ def main() -> None:
                      + ", ".join(f"{x:.0f}" for x in ev.eval_length) + f" | {tail:.0f} |")
         rolls[stage] = load_rollout(record_rollout(d, name="curriculum", checkpoint="last"),
                                     "curriculum")
+        if rsi and stage == "walk":  # how far a mid-gait start carries
+            npz = record_rollout(d, name="curriculum_midgait", checkpoint="last",
+                                 env_overrides={"reference_init": 1.0})
+            rolls["walk, mid-gait start"] = load_rollout(npz, "curriculum_midgait")
     lines += ["", "One deterministic episode of each stage's last checkpoint:", "",
               "| stage | steps | forward m | max abs lateral m | to target m |",
               "|---|---|---|---|---|"]

@@ -88,6 +88,9 @@ def test_rollout_of_a_real_checkpoint_is_deterministic(walks, sweep, tmp_path):
     assert np.abs(r.episode("ground_xy")[0]).max() < 0.05, "starts at the origin"
     again = record_rollout(walks / "imu", name="again", max_steps=120)
     np.testing.assert_array_equal(load_rollout(again).episode("qpos"), r.episode("qpos"))
+    mid = load_rollout(record_rollout(walks / "imu", name="mid", max_steps=5,
+                                      env_overrides={"reference_init": 1.0}))
+    assert mid.episode("qvel")[0, 0] > 0.5 > abs(r.episode("qvel")[0, 0])  # mid-gait start
     with pytest.raises(R.RunFolderError, match="not a loco MuJoCo task.*env=walk"):
         record_rollout(sweep / "0")
     bare = tmp_path / "bare"

@@ -159,10 +159,12 @@ class BodyProbe:
 
 def record_rollout(run: PathLike, name: str = "rollout", episodes: int = 1,
                    checkpoint: str = "auto", max_steps: int | None = None,
-                   device: str = "cpu", seed_offset: int = 3_000_017) -> Path:
+                   device: str = "cpu", seed_offset: int = 3_000_017,
+                   env_overrides: dict | None = None) -> Path:
     """Roll out a run's checkpoint deterministically in one world and save the traces
     (module docs) to `<run>/rollouts/<name>.npz`; returns the file. Needs a loco MuJoCo
-    task env (env=stand, walk, walk_imu, walk_planar, amputee_walk)."""
+    task env (env=stand, walk, walk_imu, walk_planar, amputee_walk); `env_overrides` go
+    on top of the evaluation env's config (e.g. {"reference_init": 1.0}: start mid-gait)."""
     import torch
     from torchrl.envs.utils import ExplorationType, set_exploration_type, step_mdp
 
@@ -175,7 +177,7 @@ def record_rollout(run: PathLike, name: str = "rollout", episodes: int = 1,
         raise RunFolderError(f"{run_dir} has no checkpoints/; it is written by training "
                              "(`python -m loco.train`, checkpoints/last.pt at the end).")
     loaded = load_policy(run_dir, checkpoint, device)
-    env = loaded.make_env(seed_offset, single_world=True)
+    env = loaded.make_env(seed_offset, single_world=True, **(env_overrides or {}))
     base = getattr(env, "base_env", env)
     if getattr(base, "sim", None) is None:
         env.close()
