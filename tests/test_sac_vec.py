@@ -187,6 +187,9 @@ def test_sac_vec_recipe_trains_with_segment_replay_and_resumes(tmp_path):
     run_dir = tmp_path / "run"
     run = train_in_process(make_cfg(*args, "total_frames=300"), run_dir)
     assert run.updates == 10 and len(run.buffer) > 0
+    stored = set(run.buffer.storage[0].keys(True, True))  # what the loss reads, no more
+    assert {"observation", "action", ("next", "reward"), ("next", "done"), "mask"} <= stored
+    assert not stored & {"loc", "scale", "episode_reward", ("next", "episode_reward_terms")}
     tree = run.buffer.sampler._sum_tree
     prio = [float(tree[i]) for i in range(len(run.buffer))]
     assert len(set(prio)) > 1, "priorities were updated from TD errors"

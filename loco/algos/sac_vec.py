@@ -112,6 +112,16 @@ def train(cfg: DictConfig, run: Run) -> None:
     fit(cfg, run, modules, loss)
 
 
+def replay_keys(loss: VectorSACLoss) -> list:
+    """What the loss and the segmenter read: the observation, action, reward terms and done
+    flags. The rest of a batch (the env's observation groups, the policy's loc/scale,
+    episode statistics) stays out of the segment buffer: over half its memory on Walk."""
+    keys = {k for k in loss.in_keys if not (isinstance(k, tuple) and k[0] == "next")}
+    nxt = {("next", k) for k in keys if k != loss.tensor_keys.action}
+    flags = {("next", k) for k in ("done", "terminated", "truncated", loss.reward_key)}
+    return sorted(keys | nxt | flags, key=str)
+
+
 def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSACLoss,
         extra_modules: dict[str, nn.Module] | None = None) -> None:
     """The SAC loop: collect, segment/extend, sample, loss, step, targets, priorities, log."""
@@ -134,10 +144,11 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
     updates_per_batch = max(1, round(cfg.frames_per_batch * a.utd_ratio))
     warmup = int(a.get("critic_warmup_frames", 0))
     random_frames = int(cfg.collector.init_random_frames)
+    keep = replay_keys(loss) if segmented else None
     collector = run.collector(modules["actor"], random_frames=random_frames)
     for batch in collector:
         run.check(batch)
-        buffer.extend(batch)
+        buffer.extend(batch if keep is None else batch.select(*keep, strict=False))
         logs = []
         if run.frames + batch.numel() >= random_frames and len(buffer) >= buffer.batch_size:
             for _ in range(updates_per_batch):
