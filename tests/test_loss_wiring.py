@@ -4,6 +4,7 @@ on hand-made batches; gradients reach only the networks they should."""
 from __future__ import annotations
 
 import copy
+import math
 
 import pytest
 import torch
@@ -64,6 +65,9 @@ def test_sac_loss_matches_torchrl_sacloss(pendulum):
     for key in ("loss_actor", "loss_qvalue", "loss_alpha", "alpha"):
         torch.testing.assert_close(a[key], b[key])
     assert ours.target_entropy == -1.0
+    boxed = sac.make_loss(make_cfg("+algo=sac", "algo.hidden=[16,16]", "algo.target_entropy=box"),
+                          modules, pendulum)  # Pendulum's torque box is [-2, 2]
+    assert float(boxed.target_entropy) == pytest.approx(-1.0 + math.log(2.0))
 
 
 def test_sac_optimisers_cover_disjoint_parameter_sets(pendulum):

@@ -4,6 +4,7 @@ learning their analytic values."""
 from __future__ import annotations
 
 import copy
+import math
 
 import pytest
 import torch
@@ -127,6 +128,17 @@ def test_nstep_entropy_bonus_ignores_saturated_stored_actions():
     at_edge = loss._targets(edge.reshape(-1), mask)
     assert torch.isfinite(at_edge).all()
     torch.testing.assert_close(at_edge, inside)
+
+
+def test_box_target_entropy_scales_with_the_action_box():
+    from torchrl.data import Bounded as B
+
+    from loco.algos.common import target_entropy
+
+    muscles = B(torch.zeros(22), torch.ones(22), shape=(22,))
+    assert target_entropy("box", muscles) == pytest.approx(-22 + 22 * math.log(0.5))  # -37.2
+    assert target_entropy("box", SPEC) == pytest.approx(-2.0)  # [-1, 1]: TorchRL's "auto"
+    assert target_entropy("auto", muscles) == "auto" and target_entropy(-5.0, muscles) == -5.0
 
 
 def test_value_rescaling_inverts_exactly():

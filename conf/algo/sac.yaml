@@ -11,7 +11,7 @@ algo:
   lr_critic: 3.0e-4
   lr_alpha: 3.0e-4
   alpha_init: 1.0
-  target_entropy: auto     # -dim(action) by default
+  target_entropy: auto     # auto: -dim(action); box: scaled to the action box (see sac_vec.yaml)
   utd_ratio: 1.0           # gradient updates per collected frame
   num_qvalue_nets: 2
   loss_function: l2

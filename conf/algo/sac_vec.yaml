@@ -14,7 +14,8 @@ algo:
   lr_critic: 1.0e-4
   lr_alpha: 3.0e-4
   alpha_init: 1.0
-  target_entropy: auto
+  target_entropy: auto      # auto: -dim A (TorchRL); box: scaled to the action box (-37.2 for
+                            #   22 excitations in [0, 1]); or a number
   utd_ratio: 0.1            # segment updates per frame (each update sees batch_size x L steps)
   n_steps: 5
   value_rescale_eps: 1.0e-3 # h(x) = sign(x)(sqrt(|x|+1)-1) + eps x; null disables

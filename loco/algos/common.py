@@ -21,6 +21,17 @@ def action_spec(env: EnvBase) -> TensorSpec:
     return env.action_spec_unbatched
 
 
+def target_entropy(value: float | str, spec: TensorSpec) -> float | str:
+    """SAC's target entropy: a number, "auto" (TorchRL: -dim A, the heuristic for [-1, 1]
+    actions) or "box" (the same spread relative to the action box: -dim A + sum log((high -
+    low) / 2); -37.2 for 22 muscle excitations in [0, 1], where "auto" asks for twice the
+    relative noise)."""
+    if value != "box":
+        return value
+    low, high = spec.space.low, spec.space.high
+    return float(-low.numel() + torch.log((high - low) / 2).sum())
+
+
 def loss_terms(loss_td: TensorDictBase) -> TensorDictBase:
     """The entries that are minimised (TorchRL's `loss_*` convention)."""
     return loss_td.select(*[k for k in loss_td.keys() if k.startswith("loss_")])

@@ -10,7 +10,13 @@ from omegaconf import DictConfig
 from torch import nn
 from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
-from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
+from loco.algos.common import (
+    action_spec,
+    mean_scalars,
+    obs_dim,
+    optimiser_step,
+    target_entropy,
+)
 from loco.buffers import make_buffer
 from loco.loop.run import Run
 from loco.models.heads import q_critic, tanh_normal_actor
@@ -39,7 +45,7 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> SACLoss:
         loss_function=a.loss_function,
         alpha_init=float(a.alpha_init),
         action_spec=action_spec(env),
-        target_entropy=a.target_entropy,
+        target_entropy=target_entropy(a.target_entropy, action_spec(env)),
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=float(a.gamma))
     return loss

@@ -14,7 +14,13 @@ from omegaconf import DictConfig
 from torch import nn
 from torchrl.objectives import SoftUpdate
 
-from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
+from loco.algos.common import (
+    action_spec,
+    mean_scalars,
+    obs_dim,
+    optimiser_step,
+    target_entropy,
+)
 from loco.buffers import make_buffer
 from loco.loop.checkpoint import load_file
 from loco.loop.run import Run
@@ -75,7 +81,8 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACL
         entropy_head=bool(a.entropy_head), n_steps=int(a.n_steps), gamma=float(a.gamma),
         value_rescale_eps=a.value_rescale_eps, priority_eta=float(a.priority_eta),
         reward_key=key, loss_function=a.loss_function, alpha_init=float(a.alpha_init),
-        action_spec=action_spec(env), target_entropy=a.target_entropy,
+        action_spec=action_spec(env),
+        target_entropy=target_entropy(a.target_entropy, action_spec(env)),
     )
 
 
