@@ -98,3 +98,25 @@ def test_alpha_beta_anneal_linearly():
     assert math.isclose(rb.sampler.alpha, 0.5, rel_tol=1e-6)
     rb.anneal(10_000)
     assert math.isclose(rb.sampler.beta, 0.9, rel_tol=1e-6)
+
+
+def test_compact_dump_holds_the_filled_segments_and_loads_them_back(tmp_path):
+    from loco.loop.checkpoint import compact_dumps, save_buffer
+
+    cfg = OmegaConf.merge(CFG, {"capacity": 4000, "segment_length": 4, "overlap": 2})
+    rb = make_segment_buffer(cfg, torch.device("cpu"))
+    rb.extend(rollout([9, 7], envs=2))
+    rb.update_priority(torch.arange(len(rb)), torch.arange(1.0, len(rb) + 1))
+    name = save_buffer(rb, tmp_path, 16)
+    stored = sum(f.stat().st_size for f in (tmp_path / name / "storage").rglob("*.memmap"))
+    assert len(rb) < 20 and stored < 20 * 4 * 8 * 8  # the filled rows, not 2000 segments
+    again = compact_dumps(make_segment_buffer(cfg, torch.device("cpu")))
+    again.loads(tmp_path / name)
+    assert len(again) == len(rb)
+    assert again.storage._storage.shape[0] == rb.storage.max_size  # padded back to capacity
+    for key in ("step", "episode", "mask"):
+        torch.testing.assert_close(again[: len(rb)][key], rb[: len(rb)][key])
+    torch.testing.assert_close(torch.tensor([float(again.sampler._sum_tree[i]) for i in range(4)]),
+                               torch.tensor([float(rb.sampler._sum_tree[i]) for i in range(4)]))
+    again.extend(rollout([8]))  # and it goes on filling after the restored rows
+    assert len(again) > len(rb) and (again[len(rb):len(again)]["episode"] == 0).all()

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from tensordict import is_tensor_collection
 
 FORMAT = 1
 
@@ -62,6 +63,32 @@ def set_rng_state(state: dict[str, Any]) -> None:
         torch.cuda.set_rng_state_all(state["cuda"])
 
 
+def compact_dumps(buffer: Any) -> Any:
+    """Make `buffer.dumps` write only the filled rows of its tensor storage (a
+    LazyTensorStorage is allocated at full capacity: a 200-frame sac_vec run dumped 427 MB)
+    and `buffer.loads` pad them back to capacity. Idempotent; returns the buffer."""
+    storage = getattr(buffer, "storage", None)
+    if storage is None or getattr(storage, "_loco_compact", False) \
+            or not hasattr(storage, "register_save_hook") or not hasattr(storage, "max_size"):
+        return buffer
+
+    def save(data: Any, path: Any = None) -> Any:
+        return data[: storage._len] if is_tensor_collection(data) else data
+
+    def load(data: Any, out: Any = None) -> Any:
+        if not is_tensor_collection(data) or data.shape[0] == storage.max_size:
+            return data
+        if out is None:
+            out = data[0].expand(storage.max_size, *data.shape[1:]).clone()
+        out[: data.shape[0]] = data
+        return out
+
+    storage.register_save_hook(save)
+    storage.register_load_hook(load)
+    storage._loco_compact = True
+    return buffer
+
+
 def save_buffer(buffer: Any, ckpt_dir: Path, frames: int) -> str:
     """Dump a TorchRL replay buffer to `ckpt_dir/buffer_<frames>`; returns the folder name.
 
@@ -72,7 +99,7 @@ def save_buffer(buffer: Any, ckpt_dir: Path, frames: int) -> str:
     ckpt_dir.mkdir(parents=True, exist_ok=True)
     tmp = ckpt_dir / (name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
-    buffer.dumps(tmp)
+    compact_dumps(buffer).dumps(tmp)
     shutil.rmtree(ckpt_dir / name, ignore_errors=True)
     os.replace(tmp, ckpt_dir / name)
     return name

@@ -146,7 +146,7 @@ class Run:
         if buffer is not None and p.get("buffer_dir"):
             folder = self.ckpt_dir / p["buffer_dir"]
             if folder.is_dir():
-                buffer.loads(folder)
+                ckpt.compact_dumps(buffer).loads(folder)
             else:  # a light copy of the run (checkpoints/last.pt only)
                 warnings.warn(f"{folder} (the replay buffer last.pt refers to) is missing; "
                               "resuming with an empty buffer", stacklevel=2)
