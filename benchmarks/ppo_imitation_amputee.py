@@ -75,8 +75,7 @@ def gait_activations(run_dir: Path, bins: int = PHASE_BINS) -> pd.DataFrame | No
     task = getattr(env, "base_env", env).task
     act = td["action"].reshape(-1, td["action"].shape[-1]).numpy()
     t = np.arange(1, len(act) + 1)
-    start = float(getattr(task, "phase_off", np.zeros(1))[0])  # reference-initialised start
-    phase = (t * task.control_dt / task.period + task.phase0 + start) % 1.0
+    phase = task.phase_at(t)  # from the world's (reference-initialised) start phase
     names = list(task.body.muscles) + list(task.body.motors)
     df = pd.DataFrame(act, columns=names)
     df["phase_bin"] = np.minimum((phase * bins).astype(int), bins - 1)

@@ -154,6 +154,10 @@ def main() -> None:
         lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
                      f"{p.to_target_m:.2f} |")
     name = args.name or "walk_curriculum" + ("" if kind == "imu" else f"_{kind}") + suffix
+    fig = OUT / "figures" / f"{name}_path.png"
+    fig.parent.mkdir(parents=True, exist_ok=True)
+    gait.pelvis_path(rolls, save=fig)  # paper 000 Fig. 7 (a, c)
+    lines += ["", f"Pelvis paths (paper 000 Fig. 7 a, c): `figures/{fig.name}`."]
     (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -315,6 +315,26 @@ def test_walk_reference_init_starts_worlds_mid_gait_moving_forward():
         make_loco_env(env_cfg("walk", 1, reference_init=1.5), seed=0)
 
 
+def test_walk_imitation_tracks_the_reference_from_the_start_phase():
+    """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
+    first step scores near the maximum of 6), a standing start is not."""
+    terms = {"imitation_pos": 1.0, "imitation_vel": 1.0}
+    scores = {}
+    for p in (1.0, 0.0):
+        env = make_loco_env(env_cfg("walk", 4, reference_init=p, observe_phase=True,
+                                    reward={"terms": terms}), seed=2)
+        td = env.reset()
+        task = env.task
+        start = task.tracker.phase_at(np.zeros(4))
+        np.testing.assert_allclose(td["obs", "phase"].numpy(), np.stack(
+            [np.sin(2 * np.pi * start), np.cos(2 * np.pi * start)], 1), atol=1e-6)
+        if p:
+            np.testing.assert_allclose(start, task.start_phase)
+        td["action"] = torch.zeros(4, 22)
+        scores[p] = env.step(td)["next", "reward_terms"][:, 0]
+    assert scores[1.0].min() > 4.0 > 3.0 > scores[0.0].max()  # here 4.2-6.0 against 2.6
+
+
 def test_step_advance_does_not_pay_the_passive_fall():
     """Zero excitation collapses the body (about 1.1 s); the pelvis velocity bonus pays
     that fall, step_advance does not (benchmarks/results/walk_survival.md)."""
@@ -538,7 +558,7 @@ def test_references_from_loco_data_when_available():
     walk = build_task(env_cfg("walk_imu", 1))
     assert walk.imu_ref.shape[1] == 3 and len(walk.imu_ref) > 100
     amp = build_task(env_cfg("amputee_walk", 1))
-    assert amp.period == pytest.approx(len(amp.gait.positions) * 0.01)
+    assert amp.tracker.period == pytest.approx(len(amp.gait.positions) * 0.01)
 
 
 # ---- BatchSim -------------------------------------------------------------------------------

@@ -40,7 +40,7 @@ from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
-from loco.envs.tasks.reference_start import ReferenceStart, load_gait
+from loco.envs.tasks.reference_start import GaitTracker, ReferenceStart, load_gait
 
 
 class AmputeeWalkTask(Task):
@@ -51,27 +51,14 @@ class AmputeeWalkTask(Task):
         m = self.model
         self.l2m = L2MBody(body)
         self.fall_height = float(cfg.get("fall_height", 0.6))
-        imit = dict(cfg.get("imitation") or {})
-        self.alpha_pos = float(imit.get("alpha_pos", 10.0))
-        self.alpha_vel = float(imit.get("alpha_vel", 0.1))
-        joints = list(imit.get("joints") or [])
         self.gait = load_gait(cfg)
-        missing = [j for j in joints if j not in self.gait.names or j not in body.joints]
-        if missing:
-            raise KeyError(f"imitation joints {missing} are not in the reference "
-                           f"({self.gait.names}) or the body ({body.joints})")
-        self.ref_cols = np.array([self.gait.names.index(j) for j in joints], int)
-        self.q_adr = np.array([m.joint(j).qposadr[0] for j in joints], int)
-        self.v_adr = np.array([m.joint(j).dofadr[0] for j in joints], int)
-        self.period = len(self.gait.positions) * self.control_dt
-        self.phase0 = float(imit.get("phase0", 0.0))
+        self.tracker = GaitTracker(cfg, self.gait, m, body, self.control_dt, n)
         self.mus = np.asarray(body.muscle_ids, int)
         self.mot = np.asarray(body.motor_ids, int)
         self.mot_act = np.array([m.actuator_actadr[a] for a in self.mot], int)
         gain, gear = m.actuator_gainprm[self.mot, 0], m.actuator_gear[self.mot, 0]
         self.mot_peak = np.abs(gain * gear)
         self.prev_x = np.zeros(n)
-        self.phase_off = np.zeros(n)  # per-world start phase (reference initialisation)
         self.ref_start = ReferenceStart(cfg, m, body, self.l2m, self.gait)
         nm = len(self.mus)
         self.groups = {
@@ -85,15 +72,20 @@ class AmputeeWalkTask(Task):
         if cfg.get("observe_phase", False):  # not in Table 3.1: for the BC prior
             self.groups["phase"] = (2, lambda s: s.phase_sc)
 
+    @property
+    def phase_off(self) -> np.ndarray:
+        """Per-world start phase (reference initialisation; 0 for a standing start)."""
+        return self.tracker.phase_off
+
     def phase_at(self, steps: np.ndarray) -> np.ndarray:
         """Each world's gait phase after ``steps`` control steps of its episode (Eq. 3.3's
         reference index): ``phase0`` plus the world's reference-initialised start."""
-        return (steps * self.control_dt / self.period + self.phase0 + self.phase_off) % 1.0
+        return self.tracker.phase_at(steps)
 
     def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qpos, qvel, act = super().initial_state(idx)
         self.phase_off[idx] = 0.0
-        rows, phase = self.ref_start.apply(qpos, qvel, self.rng, self.phase0)
+        rows, phase = self.ref_start.apply(qpos, qvel, self.rng, self.tracker.phase0)
         self.phase_off[np.asarray(idx)[rows]] = phase
         return qpos, qvel, act
 
@@ -111,20 +103,13 @@ class AmputeeWalkTask(Task):
         ctrl = np.clip(action[:, self.mot], sim.ctrl_low[self.mot], sim.ctrl_high[self.mot])
         acts = np.stack([force, speed, ctrl, b["act"][:, self.mot_act], force * speed,
                          force / self.mot_peak], 2).reshape(self.n, -1)
-        phase = self.phase_at(self.t)
-        q_ref, qd_ref = self.gait.at_phase(phase)
         x = q["root_q"][:, 0]
         return SimpleNamespace(
             n=self.n, q=q, action=action,
             joint_pos=np.concatenate([q["joints_r"][0], q["joints_l"][0]], 1),
             joint_vel=np.concatenate([q["joints_r"][1], q["joints_l"][1]], 1),
             muscle=np.concatenate([f, ln, vel], 1), actuators=acts,
-            imit_q=b["qpos"][:, self.q_adr], imit_qd=b["qvel"][:, self.v_adr],
-            imit_q_ref=np.asarray(q_ref)[:, self.ref_cols],
-            imit_qd_ref=np.asarray(qd_ref)[:, self.ref_cols],
-            imit_alpha_pos=self.alpha_pos, imit_alpha_vel=self.alpha_vel,
-            pelvis_dx=x - self.prev_x, pelvis_x=x, phase=phase,
-            phase_sc=np.stack([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], 1),
+            pelvis_dx=x - self.prev_x, pelvis_x=x, **self.tracker.state(b, self.t),
         )
 
     def terminated(self, s: SimpleNamespace) -> np.ndarray:

@@ -103,3 +103,51 @@ class ReferenceStart:
             qvel[i, vx] = self.speed
             qpos[i, ty] += clearance - self._lowest(qpos[i])
         return rows, phase
+
+
+SAGITTAL = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r",
+            "hip_flexion_l", "knee_angle_l", "ankle_angle_l"]
+
+
+class GaitTracker:
+    """Phase clock and imitation state of a reference gait cycle (paper 002 Eq. 3.3).
+
+    Each world's phase after t control steps is t dt / period + ``phase0`` + its start
+    phase (``phase_off``, set by a mid-gait start); `state` gives the imitation terms'
+    inputs (``imit_*``) and the phase as (sin, cos) for an observed ``phase`` group. Config
+    ``imitation``: ``joints`` (default the six sagittal hip/knee/ankle joints),
+    ``alpha_pos`` (10 /rad^2), ``alpha_vel`` (0.1 s^2/rad^2), ``phase0``.
+    """
+
+    def __init__(self, cfg: Mapping[str, Any], gait: Any, model: mujoco.MjModel,
+                 body: BodySpec, control_dt: float, n: int) -> None:
+        imit = dict(cfg.get("imitation") or {})
+        self.gait = gait
+        self.alpha_pos = float(imit.get("alpha_pos", 10.0))
+        self.alpha_vel = float(imit.get("alpha_vel", 0.1))
+        joints = list(imit.get("joints") or SAGITTAL)
+        missing = [j for j in joints if j not in gait.names or j not in body.joints]
+        if missing:
+            raise KeyError(f"imitation joints {missing} are not in the reference "
+                           f"({gait.names}) or the body ({body.joints})")
+        self.cols = np.array([gait.names.index(j) for j in joints], int)
+        self.q_adr = np.array([model.joint(j).qposadr[0] for j in joints], int)
+        self.v_adr = np.array([model.joint(j).dofadr[0] for j in joints], int)
+        self.control_dt = control_dt
+        self.period = len(gait.positions) * control_dt
+        self.phase0 = float(imit.get("phase0", 0.0))
+        self.phase_off = np.zeros(n)
+
+    def phase_at(self, steps: np.ndarray) -> np.ndarray:
+        """Each world's gait phase after ``steps`` control steps of its episode."""
+        return (steps * self.control_dt / self.period + self.phase0 + self.phase_off) % 1.0
+
+    def state(self, buf: Mapping[str, np.ndarray], steps: np.ndarray) -> dict[str, Any]:
+        phase = self.phase_at(steps)
+        q_ref, qd_ref = (np.asarray(a) for a in self.gait.at_phase(phase))
+        return dict(
+            imit_q=buf["qpos"][:, self.q_adr], imit_qd=buf["qvel"][:, self.v_adr],
+            imit_q_ref=q_ref[:, self.cols], imit_qd_ref=qd_ref[:, self.cols],
+            imit_alpha_pos=self.alpha_pos, imit_alpha_vel=self.alpha_vel, phase=phase,
+            phase_sc=np.stack([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], 1),
+        )

@@ -22,7 +22,11 @@ target direction in this step, under the same upright gate. The IMU reference is
 ``+env.reference_init=p`` starts a reset world mid-gait with probability p (reference state
 initialisation, `loco.envs.tasks.reference_start`; ``+env.reference_init_speed``, 1.2 m/s,
 and ``+env.gait_reference`` as for AmputeeWalk): not in paper 000, a way to show the agent
-walking states it cannot reach from standing.
+walking states it cannot reach from standing. The imitation terms of paper 002
+(``imitation_pos``, ``imitation_vel``; ``+env.imitation={joints, alpha_pos, alpha_vel,
+phase0}``, default the six sagittal joints) track the reference from that start phase
+(phase0 for a standing start); ``+env.observe_phase=true`` adds the phase as a ``phase``
+observation group (sin, cos).
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
-from loco.envs.tasks.reference_start import ReferenceStart
+from loco.envs.tasks.reference_start import GaitTracker, ReferenceStart, load_gait
 from loco.envs.tasks.stand import leg_joint_angles, posture
 from loco.envs.vtgt import VTgtField
 
@@ -114,14 +118,22 @@ class WalkTask(Task):
         self.height0, self.prev_angles = np.zeros(n), np.zeros((n, 8))
         self.step_upright = float(cfg.get("step_upright", 0.9))
         self.touch_xy = np.zeros((n, 2, 2))  # (right, left) foot at its last touchdown
-        self.ref_start = ReferenceStart(cfg, m, body, self.l2m)
+        self.imitating = bool({"imitation_pos", "imitation_vel"} & set(self.reward.names))
+        observe_phase = bool(cfg.get("observe_phase", False))
+        gait = load_gait(cfg) if (self.imitating or observe_phase
+                                  or float(cfg.get("reference_init", 0.0) or 0.0) > 0) else None
+        self.ref_start = ReferenceStart(cfg, m, body, self.l2m, gait)
         self.start_phase = np.full(n, np.nan)  # reference phase of a mid-gait start, else NaN
+        self.tracker = (GaitTracker(cfg, gait, m, body, self.control_dt, n)
+                        if self.imitating or observe_phase else None)
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
             "r_leg": (44, lambda s: s.q["r_leg"]),
             "l_leg": (44, lambda s: s.q["l_leg"]),
             "v_tgt": (242, lambda s: s.v_tgt_field.reshape(self.n, -1)),
         }
+        if observe_phase:  # the reference gait's phase (with imitation terms; not in paper 000)
+            self.groups["phase"] = (2, lambda s: s.phase_sc)
 
     def seed(self, seed: int | None) -> None:
         super().seed(seed)
@@ -133,9 +145,13 @@ class WalkTask(Task):
 
     def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qpos, qvel, act = super().initial_state(idx)
-        rows, phase = self.ref_start.apply(qpos, qvel, self.rng)
+        phase0 = self.tracker.phase0 if self.tracker is not None else 0.0
+        rows, phase = self.ref_start.apply(qpos, qvel, self.rng, phase0)
         self.start_phase[idx] = np.nan
         self.start_phase[np.asarray(idx)[rows]] = phase
+        if self.tracker is not None:  # the imitation target runs from the start phase
+            self.tracker.phase_off[idx] = 0.0
+            self.tracker.phase_off[np.asarray(idx)[rows]] = phase
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
@@ -192,6 +208,8 @@ class WalkTask(Task):
             rel["feet_xy"] = self._feet_xy(sim.buf["xpos"])
             rel["step_advance"] = self._step_advance(rel["feet_xy"], touchdown, v_tgt,
                                                      q["pelvis"][:, 0])
+        if self.tracker is not None:  # imitation inputs (paper 002 Eq. 3.3) and the phase
+            rel |= self.tracker.state(sim.buf, self.t)
         if self.progress:  # metres moved along the target direction this step, if upright
             rel["upright_progress"] = (np.einsum("ni,ni->n", v_body, _heading(v_tgt)) * dt
                                        * self._upright(q["pelvis"][:, 0]))

@@ -1,0 +1,96 @@
+"""sac_vec on Walk with paper 002's imitation of the measured gait cycle (DeepMimic-style,
+not in paper 000): reference state initialisation, the gait phase observed, the imitation
+terms on top of a survival term and the forward term `upright_progress`, from scratch.
+
+The curriculum runs (`walk_curriculum_v2*.md`) stand but do not step forward; this asks
+whether a reference to follow, instead of a goal alone, gets the body through a gait cycle.
+Evaluations start standing (`+eval_env.reference_init=0.0`); the results file also has the
+pelvis path of a deterministic episode from standing and from a mid-gait start.
+
+    python benchmarks/walk_imitation.py [--frames 200000] [--seed 0] [--reference-init 0.8]
+        [--override KEY=VALUE ...] [--name walk_imitation]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+
+import pandas as pd
+import walk_survival as ws
+
+ROOT, OUT = ws.ROOT, ws.OUT
+REWARD = [*ws.WALK, *[f"~env.reward.terms.{t}" for t in ("alive", "footstep", "velocity_cost",
+                                                         "effort_cost")],
+          "+env.reward.terms.stand_alive=1.0", "+env.reward.terms.imitation_pos=0.6",
+          "+env.reward.terms.imitation_vel=0.6", "+env.reward.terms.upright_progress=100.0",
+          "+env.observe_phase=true", "+eval_env.reference_init=0.0"]
+
+
+def overrides(reference_init: float, extra: list[str]) -> list[str]:
+    return [*ws.COMMON, *ws.SAC_VEC, *REWARD, *ws.LADDER_HP, "algo.target_entropy=box",
+            f"+env.reference_init={reference_init}", *extra]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--frames", type=int, default=200_000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--reference-init", type=float, default=0.8)
+    parser.add_argument("--override", action="append", default=[])
+    parser.add_argument("--name", default="walk_imitation")
+    args = parser.parse_args()
+    run_dir = (ROOT / "runs" / args.name / f"seed{args.seed}").resolve()
+    over = overrides(args.reference_init, args.override)
+    ev = run_dir / "eval.csv"
+    if not (ev.is_file() and pd.read_csv(ev).frames.max() >= args.frames):
+        cmd = [sys.executable, "-m", "loco.train", *over, f"seed={args.seed}",
+               f"total_frames={args.frames}", "eval_every=10000", f"hydra.run.dir={run_dir}"]
+        if (run_dir / "checkpoints" / "last.pt").is_file():
+            cmd.append(f"resume={run_dir}")
+        subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "RL_WARNINGS": "0"},
+                       stdout=subprocess.DEVNULL)
+    from loco.analysis import gait
+    from loco.analysis.rollout import load_rollout, record_rollout
+
+    ev, m = pd.read_csv(run_dir / "eval.csv"), pd.read_csv(run_dir / "metrics.csv")
+    done = m.dropna(subset=["episode_length"])
+    q = max(1, len(done) // 4)
+    cols = [c for c in done.columns if c.startswith("term_")]
+    rolls = {"standing start": load_rollout(record_rollout(run_dir, name="standing"))}
+    rolls["mid-gait start"] = load_rollout(record_rollout(
+        run_dir, name="midgait", env_overrides={"reference_init": 1.0}))
+    lines = [f"# sac_vec + imitation of the gait cycle on Walk ({args.name})", "",
+             f"Machine: {platform.machine()}, 2 shared cores, one thread. Command: `python "
+             f"benchmarks/walk_imitation.py --frames {args.frames} --seed {args.seed} "
+             f"--reference-init {args.reference_init:g}"
+             + "".join(f" --override {o}" for o in args.override)
+             + f" --name {args.name}`; overrides: `{' '.join(over)}`.", "",
+             f"Frames {int(m.frames.iloc[-1])}, wall {m.wall_time.iloc[-1]:.0f} s. Eval length "
+             "(steps of 0.01 s, from standing) every 10k frames: "
+             + ", ".join(f"{x:.0f}" for x in ev.eval_length) + ".", "",
+             "Training episodes (first and last quarter), per-episode sums of the terms:", "",
+             "| quarter | length | " + " | ".join(c[5:] for c in cols) + " |",
+             "|---|---|" + "---|" * len(cols)]
+    for label, part in (("first", done.head(q)), ("last", done.tail(q))):
+        lines.append(f"| {label} | {part.episode_length.mean():.0f} | "
+                     + " | ".join(f"{part[c].mean():.2f}" for c in cols) + " |")
+    lines += ["", "Deterministic episodes of the last checkpoint:", "",
+              "| start | steps | forward m | max abs lateral m | to target m |",
+              "|---|---|---|---|---|"]
+    for p in gait.path_table(rolls).itertuples():
+        lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
+                     f"{p.to_target_m:.2f} |")
+    fig = OUT / "figures" / f"{args.name}_path.png"
+    fig.parent.mkdir(parents=True, exist_ok=True)
+    gait.pelvis_path(rolls, save=fig)
+    lines += ["", f"Pelvis paths (paper 000 Fig. 7 a, c): `figures/{fig.name}`."]
+    (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
