@@ -125,7 +125,8 @@ def main() -> None:
     flags += ("" if env == "walk" else f" --env {env}") + (f" --reference-init {rsi:g}"
                                                            if rsi else "")
     flags += "".join(f" --override {o}" for o in extra)
-    flags += f" --workdir {args.workdir}" if args.workdir else ""
+    if args.workdir:  # as typed from the repository root
+        flags += f" --workdir {os.path.relpath(workdir, ROOT)}"
     flags += f" --name {args.name}" if args.name else ""
     lines = ["# Stand first, then walk: sac_vec on Walk in two stages", "",
              f"Machine: {platform.machine()}, 2 shared cores, one thread per run. Command: "
