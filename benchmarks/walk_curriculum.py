@@ -96,6 +96,22 @@ def run_stage(stage: str, frames: int, workdir: Path, seed: int, kind: str = "im
     return run_dir
 
 
+def path_section(rolls: dict, name: str, first: str) -> list[str]:
+    """Markdown lines: the path table of `rolls` and their pelvis paths (paper 000 Fig. 7
+    a, c), drawn to `figures/<name>_path.png`."""
+    from loco.analysis import gait
+
+    lines = [f"| {first} | steps | forward m | max abs lateral m | to target m |",
+             "|---|---|---|---|---|"]
+    for p in gait.path_table(rolls).itertuples():
+        lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
+                     f"{p.to_target_m:.2f} |")
+    fig = OUT / "figures" / f"{name}_path.png"
+    fig.parent.mkdir(parents=True, exist_ok=True)
+    gait.pelvis_path(rolls, save=fig)
+    return lines + ["", f"Pelvis paths (paper 000 Fig. 7 a, c): `figures/{fig.name}`."]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--stand-frames", type=int, default=100_000)
@@ -114,7 +130,6 @@ def main() -> None:
     suffix = "" if env == "walk" else "_planar"
     workdir = (args.workdir or ROOT / "runs" / f"walk_curriculum{suffix}").resolve()
     suffix += "_rsi" if rsi else ""
-    from loco.analysis import gait
     from loco.analysis.rollout import load_rollout, record_rollout
 
     dirs = {"stand": run_stage("stand", args.stand_frames, workdir, args.seed, env=env,
@@ -148,17 +163,9 @@ def main() -> None:
             npz = record_rollout(d, name="curriculum_midgait", checkpoint="last",
                                  env_overrides={"reference_init": 1.0})
             rolls["walk, mid-gait start"] = load_rollout(npz, "curriculum_midgait")
-    lines += ["", "One deterministic episode of each stage's last checkpoint:", "",
-              "| stage | steps | forward m | max abs lateral m | to target m |",
-              "|---|---|---|---|---|"]
-    for p in gait.path_table(rolls).itertuples():
-        lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
-                     f"{p.to_target_m:.2f} |")
+    lines += ["", "One deterministic episode of each stage's last checkpoint:", ""]
     name = args.name or "walk_curriculum" + ("" if kind == "imu" else f"_{kind}") + suffix
-    fig = OUT / "figures" / f"{name}_path.png"
-    fig.parent.mkdir(parents=True, exist_ok=True)
-    gait.pelvis_path(rolls, save=fig)  # paper 000 Fig. 7 (a, c)
-    lines += ["", f"Pelvis paths (paper 000 Fig. 7 a, c): `figures/{fig.name}`."]
+    lines += path_section(rolls, name, "stage")
     (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -21,6 +21,7 @@ import sys
 
 import pandas as pd
 import walk_survival as ws
+from walk_curriculum import path_section
 
 ROOT, OUT = ws.ROOT, ws.OUT
 REWARD = [*ws.WALK, *[f"~env.reward.terms.{t}" for t in ("alive", "footstep", "velocity_cost",
@@ -53,7 +54,6 @@ def main() -> None:
             cmd.append(f"resume={run_dir}")
         subprocess.run(cmd, check=True, cwd=ROOT, env={**os.environ, "RL_WARNINGS": "0"},
                        stdout=subprocess.DEVNULL)
-    from loco.analysis import gait
     from loco.analysis.rollout import load_rollout, record_rollout
 
     ev, m = pd.read_csv(run_dir / "eval.csv"), pd.read_csv(run_dir / "metrics.csv")
@@ -79,15 +79,7 @@ def main() -> None:
         lines.append(f"| {label} | {part.episode_length.mean():.0f} | "
                      + " | ".join(f"{part[c].mean():.2f}" for c in cols) + " |")
     lines += ["", "Deterministic episodes of the last checkpoint:", "",
-              "| start | steps | forward m | max abs lateral m | to target m |",
-              "|---|---|---|---|---|"]
-    for p in gait.path_table(rolls).itertuples():
-        lines.append(f"| {p.rollout} | {p.steps} | {p.forward_m:.2f} | {p.lateral_max_m:.2f} | "
-                     f"{p.to_target_m:.2f} |")
-    fig = OUT / "figures" / f"{args.name}_path.png"
-    fig.parent.mkdir(parents=True, exist_ok=True)
-    gait.pelvis_path(rolls, save=fig)
-    lines += ["", f"Pelvis paths (paper 000 Fig. 7 a, c): `figures/{fig.name}`."]
+              *path_section(rolls, args.name, "start")]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
