@@ -8,7 +8,7 @@ Evaluations start standing (`+eval_env.reference_init=0.0`); the results file al
 pelvis path of a deterministic episode from standing and from a mid-gait start.
 
     python benchmarks/walk_imitation.py [--frames 200000] [--seed 0] [--reference-init 0.8]
-        [--override KEY=VALUE ...] [--name walk_imitation]
+        [--override KEY=VALUE ...] [--name walk_imitation] [--env walk|walk_planar]
 """
 
 from __future__ import annotations
@@ -24,16 +24,16 @@ import walk_survival as ws
 from walk_curriculum import path_section
 
 ROOT, OUT = ws.ROOT, ws.OUT
-REWARD = [*ws.WALK, *[f"~env.reward.terms.{t}" for t in ("alive", "footstep", "velocity_cost",
-                                                         "effort_cost")],
+DROPPED = ("alive", "footstep", "velocity_cost", "effort_cost")
+REWARD = [*ws.WALK[1:], *[f"~env.reward.terms.{t}" for t in DROPPED],
           "+env.reward.terms.stand_alive=1.0", "+env.reward.terms.imitation_pos=0.6",
           "+env.reward.terms.imitation_vel=0.6", "+env.reward.terms.upright_progress=100.0",
           "+env.observe_phase=true", "+eval_env.reference_init=0.0"]
 
 
-def overrides(reference_init: float, extra: list[str]) -> list[str]:
-    return [*ws.COMMON, *ws.SAC_VEC, *REWARD, *ws.LADDER_HP, "algo.target_entropy=box",
-            f"+env.reference_init={reference_init}", *extra]
+def overrides(reference_init: float, extra: list[str], env: str = "walk") -> list[str]:
+    return [*ws.COMMON, *ws.SAC_VEC, f"env={env}", *REWARD, *ws.LADDER_HP,
+            "algo.target_entropy=box", f"+env.reference_init={reference_init}", *extra]
 
 
 def main() -> None:
@@ -43,9 +43,11 @@ def main() -> None:
     parser.add_argument("--reference-init", type=float, default=0.8)
     parser.add_argument("--override", action="append", default=[])
     parser.add_argument("--name", default="walk_imitation")
+    parser.add_argument("--env", default="walk", choices=["walk", "walk_planar"],
+                        help="walk_planar: the sagittal-plane twin (no sideways fall)")
     args = parser.parse_args()
     run_dir = (ROOT / "runs" / args.name / f"seed{args.seed}").resolve()
-    over = overrides(args.reference_init, args.override)
+    over = overrides(args.reference_init, args.override, args.env)
     ev = run_dir / "eval.csv"
     if not (ev.is_file() and pd.read_csv(ev).frames.max() >= args.frames):
         cmd = [sys.executable, "-m", "loco.train", *over, f"seed={args.seed}",
@@ -67,6 +69,7 @@ def main() -> None:
              f"Machine: {platform.machine()}, 2 shared cores, one thread. Command: `python "
              f"benchmarks/walk_imitation.py --frames {args.frames} --seed {args.seed} "
              f"--reference-init {args.reference_init:g}"
+             + (f" --env {args.env}" if args.env != "walk" else "")
              + "".join(f" --override {o}" for o in args.override)
              + f" --name {args.name}`; overrides: `{' '.join(over)}`.", "",
              f"Frames {int(m.frames.iloc[-1])}, wall {m.wall_time.iloc[-1]:.0f} s. Eval length "

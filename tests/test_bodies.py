@@ -22,7 +22,8 @@ from loco.envs.body import BodySpecError, foot_grf, load_body, scale_muscle_stre
 REPO = Path(__file__).resolve().parents[1]
 MODELS = REPO / "assets/models"
 OSIM_DIR = REPO.parent / "shared/reference/osim"
-BODIES = ["gait14dof22musc", "gait14dof22musc_planar", "transfemoral_amputee"]
+BODIES = ["gait14dof22musc", "gait14dof22musc_planar", "transfemoral_amputee",
+          "gait14dof22musc_et", "gait14dof22musc_planar_et"]
 SCENES = [f"{b}{s}.xml" for b in BODIES for s in ("", "_uneven")]
 # From gait14dof22musc_20170320.osim: sum of body masses; joint-centre distances at the
 # default pose (hip offset, femur length incl. the knee spline at 0, tibia, lumbar offset).
@@ -159,7 +160,8 @@ def test_passive_model_falls(models):
 
 
 @pytest.mark.parametrize("scene", ["gait14dof22musc.xml", "gait14dof22musc_planar.xml",
-                                   "transfemoral_amputee.xml", "gait14dof22musc_uneven.xml"])
+                                   "transfemoral_amputee.xml", "gait14dof22musc_uneven.xml",
+                                   "gait14dof22musc_et.xml"])
 def test_mid_excitation_5s_stable(models, scene):
     m = models[scene]
     d = mujoco.MjData(m)
@@ -266,3 +268,84 @@ def test_bodyspec_reports_every_missing_name():
         load_body(MODELS / "transfemoral_amputee.xml", raw2)
     with pytest.raises(BodySpecError, match="missing top-level keys"):
         load_body(MODELS / "gait14dof22musc.xml", {"name": "x"})
+
+
+def _passive_ankle_moment(m: mujoco.MjModel) -> float:
+    """Passive plantarflexion moment (N m) about the right ankle at the standing keyframe
+    (activation 0): the actuator forces times their moment arms (central differences)."""
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("standing").id)
+    mujoco.mj_forward(m, d)
+    q = m.joint("ankle_angle_r").qposadr[0]
+    lengths = []
+    for h in (1e-5, -1e-5):
+        d2 = mujoco.MjData(m)
+        d2.qpos[:] = d.qpos
+        d2.qpos[q] += h
+        mujoco.mj_fwdPosition(m, d2)
+        lengths.append(d2.actuator_length.copy())
+    arm = -(lengths[0] - lengths[1]) / 2e-5
+    return float((arm * d.actuator_force).sum())
+
+
+def test_elastic_tendon_bodies_drop_the_rigid_tendons_passive_ankle_moment(models):
+    """The rigid-tendon mapping stretches the plantarflexors' fibres by what OpenSim's
+    elastic tendons take: ~225 N m of passive plantarflexion at quiet standing (OpenSim's
+    Thelen muscles: ~20, benchmarks/results/passive_forces.md); the *_et bodies, fitted to
+    the elastic-tendon force-length curves, keep it small."""
+    rigid = _passive_ankle_moment(models["gait14dof22musc.xml"])
+    elastic = _passive_ankle_moment(models["gait14dof22musc_et.xml"])
+    assert rigid > 150 and 0 <= elastic < 30, (rigid, elastic)
+    for b in ("gait14dof22musc", "gait14dof22musc_planar"):  # same geometry and strength
+        a, e = models[f"{b}.xml"], models[f"{b}_et.xml"]
+        np.testing.assert_allclose(a.actuator_gainprm[:, 2], e.actuator_gainprm[:, 2])
+        np.testing.assert_allclose(a.body_mass, e.body_mass)
+
+
+def _muscle(**kw):
+    from loco.assets_build.osim import Muscle
+
+    base = dict(name="gastroc_like", fmax=4690.0, l_opt=0.051, l_slack=0.384, pennation=0.2967,
+                vmax=15.0, tau_act=0.01, tau_deact=0.04, tendon_strain=0.1, muscle_strain=0.6,
+                k_passive=4.0, points=[])
+    return Muscle(**(base | kw))
+
+
+def test_thelen_equilibrium_limits():
+    """A nearly rigid tendon puts the fibre at its optimum at l* = l_slack + l_opt cos a0
+    (force Fmax cos a0 at full activation, none passive); an elastic one shares the stretch."""
+    from loco.assets_build.muscles import thelen_mtu_force
+
+    stiff = _muscle(tendon_strain=1e-4)
+    l_star = stiff.l_slack + stiff.l_opt * np.cos(stiff.pennation)
+    assert thelen_mtu_force(stiff, l_star, 1.0) == pytest.approx(
+        stiff.fmax * np.cos(stiff.pennation), rel=0.01)
+    assert thelen_mtu_force(stiff, l_star - 0.001, 0.0) == pytest.approx(0.0, abs=1e-6)
+    soft = _muscle()
+    lengths = l_star + np.linspace(0.0, 0.05, 6)
+    passive = [thelen_mtu_force(soft, x, 0.0) for x in lengths]
+    assert np.all(np.diff(passive) > 0) and passive[-1] < thelen_mtu_force(stiff, lengths[-1], 0.0)
+
+
+def test_elastic_mapping_fits_the_elastic_tendon_curves_better():
+    from loco.assets_build.muscles import (
+        LMAX,
+        LMIN,
+        _mj_curves,
+        map_muscle,
+        map_muscle_elastic,
+        thelen_mtu_force,
+    )
+
+    m = _muscle()
+    lr = (0.42, 0.50)  # about gastrocnemius' MTU excursion over the joint box
+    ls = np.linspace(*lr, 30)
+    f0 = m.fmax * np.cos(m.pennation)
+    target = np.array([thelen_mtu_force(m, x, 0.0) for x in ls]) / f0
+
+    def passive_rms(p) -> float:
+        return float(np.sqrt(((_mj_curves((ls - p.LT) / p.L0, p.fpmax)[1] - target) ** 2).mean()))
+
+    rigid, elastic = map_muscle(m, lr), map_muscle_elastic(m, lr)
+    assert passive_rms(elastic) < 0.3 * passive_rms(rigid)
+    assert LMIN < elastic.range[0] < elastic.range[1] < LMAX

@@ -300,7 +300,8 @@ def test_upright_progress_pays_metres_toward_the_target_while_upright():
 
 
 def test_walk_reference_init_starts_worlds_mid_gait_moving_forward():
-    env = make_loco_env(env_cfg("walk", 8, reference_init=0.5, reference_init_speed=1.1), seed=3)
+    env = make_loco_env(env_cfg("walk", 8, reference_init=0.5, reference_init_speed=1.1,
+                                reference_init_plant=False), seed=3)
     env.reset()
     task, q, v = env.task, env.sim.buf["qpos"], env.sim.buf["qvel"]
     rs, vx = task.ref_start, task.l2m.root_v[0]
@@ -313,6 +314,35 @@ def test_walk_reference_init_starts_worlds_mid_gait_moving_forward():
     assert np.allclose(v[~moving], 0.0)  # the rest start from the standing keyframe
     with pytest.raises(ValueError, match="reference_init=1.5"):
         make_loco_env(env_cfg("walk", 1, reference_init=1.5), seed=0)
+
+
+def test_mid_gait_start_plants_the_stance_foot():
+    """The default mid-gait start moves the pelvis so that the lowest foot contact stands
+    still (the joints' reference velocities then carry the body forward); with
+    reference_init_plant=false the pelvis moves at reference_init_speed instead."""
+    import mujoco
+
+    for plant in (True, False):
+        env = make_loco_env(env_cfg("walk", 6, reference_init=1.0, reference_init_speed=1.1,
+                                    reference_init_plant=plant), seed=5)
+        env.reset()
+        rs, buf = env.task.ref_start, env.sim.buf
+        d = mujoco.MjData(rs.model)
+        speeds = []
+        for w in range(6):
+            d.qpos[:], d.qvel[:] = buf["qpos"][w], buf["qvel"][w]
+            mujoco.mj_forward(rs.model, d)
+            g = rs.feet[np.argmin(d.geom_xpos[rs.feet, 2] - rs.model.geom_rbound[rs.feet])]
+            v6 = np.zeros(6)
+            mujoco.mj_objectVelocity(rs.model, d, mujoco.mjtObj.mjOBJ_GEOM, int(g), v6, 0)
+            speeds.append(np.linalg.norm(v6[3:]))
+        vx = buf["qvel"][:, env.task.l2m.root_v[0]]
+        if plant:
+            assert max(speeds) < 1e-6
+            assert 0.5 < vx.mean() < 2.0  # carried forward by the stance leg's rotation
+        else:
+            np.testing.assert_allclose(vx, 1.1)
+            assert max(speeds) > 0.1  # the stance foot slides
 
 
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
@@ -333,6 +363,29 @@ def test_walk_imitation_tracks_the_reference_from_the_start_phase():
         td["action"] = torch.zeros(4, 22)
         scores[p] = env.step(td)["next", "reward_terms"][:, 0]
     assert scores[1.0].min() > 4.0 > 3.0 > scores[0.0].max()  # here 4.2-6.0 against 2.6
+
+
+def test_imitation_max_error_ends_episodes_that_leave_the_reference():
+    """DeepMimic-style early termination: a mid-gait start is on the reference (not ended);
+    moving the tracked joints away by more than max_error (RMS) ends the episode."""
+    imit = {"max_error": 0.3}
+    env = make_loco_env(env_cfg("walk", 3, reference_init=1.0, imitation=imit,
+                                reward={"terms": {"imitation_pos": 1.0}}), seed=4)
+    env.reset()
+    task = env.task
+    s = task.state(env.sim, np.zeros((3, 22)))
+    assert not task.terminated(s).any()
+    s.imit_q = s.imit_q_ref + np.array([[0.29], [0.31], [-0.5]])  # RMS error per world
+    np.testing.assert_array_equal(task.terminated(s), [False, True, True])
+    with pytest.raises(ValueError, match="max_error=-1"):
+        make_loco_env(env_cfg("walk", 1, imitation={"max_error": -1},
+                              reward={"terms": {"imitation_pos": 1.0}}), seed=0)
+    off = make_loco_env(env_cfg("walk", 3, reference_init=1.0,
+                                reward={"terms": {"imitation_pos": 1.0}}), seed=4)
+    off.reset()
+    s = off.task.state(off.sim, np.zeros((3, 22)))
+    s.imit_q = s.imit_q_ref + 1.0
+    assert not off.task.terminated(s).any()  # max_error unset: falls only
 
 
 def test_step_advance_does_not_pay_the_passive_fall():

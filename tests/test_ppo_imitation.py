@@ -286,7 +286,7 @@ def _amputee(n: int, **kw):
 
 @pytest.mark.parametrize("phase0", [0.0, 0.3])
 def test_reference_init_starts_mid_gait_on_the_ground_at_the_drawn_phase(phase0):
-    env = _amputee(6, reference_init=1.0, reference_init_speed=1.3,
+    env = _amputee(6, reference_init=1.0, reference_init_speed=1.3, reference_init_plant=False,
                    imitation={"joints": ["hip_flexion_r", "knee_angle_r", "ankle_angle_r",
                                          "hip_flexion_l", "knee_angle_l", "ankle_angle_l"],
                               "phase0": phase0})

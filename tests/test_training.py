@@ -130,6 +130,9 @@ def test_eval_env_overrides_reach_evaluations_only(tmp_path):
     assert (train_env["num_worlds"], train_env["reference_init"]) == (4, 0.5)
     assert (eval_env["num_worlds"], eval_env["reference_init"]) == (1, 0.0)
     assert eval_env_config({"x": 1}, make_cfg("+algo=sac")) == {"x": 1}
+    nested = eval_env_config({"imitation": {"alpha_pos": 5.0, "max_error": 0.3}},
+                             make_cfg("+algo=sac", "+eval_env.imitation.max_error=null"))
+    assert nested == {"imitation": {"alpha_pos": 5.0, "max_error": None}}  # merged, not replaced
 
 
 def test_resume_with_another_config_names_the_keys(trained_sac):

@@ -16,7 +16,10 @@ fall_height: 0.6            # m, pelvis height that ends the episode ("alive", E
 init_noise: 0.0
 reference_init: 0.0         # probability that a reset starts mid-gait at a random reference phase
                             # (DeepMimic's reference state initialisation; 0 = paper 002: standing)
-reference_init_speed: 1.2   # m/s forward pelvis velocity of such a start (assumed walking speed)
+reference_init_speed: 1.2   # m/s forward pelvis velocity of such a start (assumed walking speed),
+                            #   used only with reference_init_plant: false
+reference_init_plant: true  # move the pelvis so the stance foot stands still (false: at
+                            #   reference_init_speed, the stance foot sliding; before 2026-12-17)
 observe_phase: false        # true: add a `phase` group (sin, cos of the gait phase); not in
                             # paper 002's Table 3.1, needed by algo.bc_pretrain
 gait_reference: null        # path for loco.data.reference.load_gait_reference (null: its default)
@@ -26,6 +29,8 @@ imitation:
   alpha_pos: 10.0           # 1/rad^2 in exp(-alpha L) (Eq. 3.3; not given in paper 002: assumed)
   alpha_vel: 0.1            # s^2/rad^2 (assumed)
   phase0: 0.0               # gait phase at reset
+  max_error: null           # rad: end the episode when the RMS joint error exceeds it
+                            #   (DeepMimic early termination; not in paper 002)
 reward:
   terms:                    # Eq. 3.4: 0.6 imitation + 0.4 goal
     imitation_pos: 0.6

@@ -30,7 +30,7 @@ import numpy as np
 from loco.assets_build import terrain as terrain_mod
 from loco.assets_build.fit_sites import fit_path
 from loco.assets_build.moment_arms import OsimKinematics, axis_angle, body_fixed_xyz
-from loco.assets_build.muscles import MjMuscleParams, map_muscle
+from loco.assets_build.muscles import MjMuscleParams, map_muscle, map_muscle_elastic
 from loco.assets_build.osim import Body, Joint, OsimModel
 
 TIMESTEP = 0.005  # 2 physics steps per 10 ms control step
@@ -87,6 +87,8 @@ class Variant:
     planar: bool = False
     amputee: bool = False
     strength: float = 1.0  # global muscle-force factor (paper 002 used 1.5)
+    tendon: str = "rigid"  # rigid: `map_muscle`; elastic: `map_muscle_elastic` (fitted to the
+    #                        OpenSim muscle's elastic-tendon force-length curves)
 
 
 @dataclass
@@ -588,7 +590,10 @@ def build_mjcf(osim: OsimModel, variant: Variant, terrain: str = "flat",
     m1 = _compile(root, assets)
     lr = _tendon_lengths_on_grid(m1, b.ranges)
     for mname in b.muscle_names:
-        b.info.muscles[mname] = map_muscle(osim.muscles[mname], lr[mname], variant.strength)
+        if variant.tendon not in ("rigid", "elastic"):
+            raise ValueError(f"Variant.tendon={variant.tendon!r}: rigid or elastic")
+        mapping = map_muscle_elastic if variant.tendon == "elastic" else map_muscle
+        b.info.muscles[mname] = mapping(osim.muscles[mname], lr[mname], variant.strength)
     b.actuators(root)
     b.sensors(root)
     h = standing_height(m1)

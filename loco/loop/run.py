@@ -312,13 +312,25 @@ def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -
 
 
 def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
-    """The env config evaluations use: one world, `cfg.eval_env` applied on top."""
+    """The env config evaluations use: one world, `cfg.eval_env` merged on top (nested
+    keys too: `+eval_env.imitation.max_error=null` leaves the other imitation keys)."""
     out = dict(env_cfg)
     if "num_worlds" in out:
         out["num_worlds"] = 1
     extra = cfg.get("eval_env") or {}
-    out.update(OmegaConf.to_container(extra, resolve=True) if isinstance(extra, DictConfig)
-               else dict(extra))
+    return _merge(out, OmegaConf.to_container(extra, resolve=True)
+                  if isinstance(extra, DictConfig) else dict(extra))
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    """`base` with `extra`'s keys, recursing where both hold a mapping."""
+    out = dict(base)
+    for k, v in extra.items():
+        b = out.get(k)
+        if isinstance(v, dict) and isinstance(b, Mapping):
+            out[k] = _merge(dict(b), v)
+        else:
+            out[k] = v
     return out
 
 

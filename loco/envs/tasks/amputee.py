@@ -113,7 +113,7 @@ class AmputeeWalkTask(Task):
         )
 
     def terminated(self, s: SimpleNamespace) -> np.ndarray:
-        return s.q["root_q"][:, 1] < self.fall_height
+        return (s.q["root_q"][:, 1] < self.fall_height) | self.tracker.deviated(s)
 
     def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
         if idx is None:

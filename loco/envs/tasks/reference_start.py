@@ -2,8 +2,13 @@
 
 A reset world starts, with probability ``reference_init``, at a uniformly drawn phase of the
 reference cycle: the joints the reference and the body share at the reference angles and
-velocities, the pelvis moving forward at ``reference_init_speed`` (m/s) and lifted or
-lowered so that its lowest point keeps the keyframe's ground clearance. Used by the
+velocities, the pelvis lifted or lowered so that its lowest point keeps the keyframe's
+ground clearance, and moving so that the stance foot (the foot whose contact geom is
+lowest) stands still: the reference's joint velocities then carry the pelvis forward at the
+speed this body's legs give them. ``reference_init_plant: false`` instead moves the pelvis
+forward at ``reference_init_speed`` (m/s, 1.2), which leaves the stance foot sliding
+(up to 0.7 m/s sideways, 0.4 m/s forward on this reference): its ankle then snaps by ~0.3
+rad in the first 10 ms (the behaviour before 2026-12-17). Used by the
 AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
 (mid-gait starts for paper 000's agent; not in that paper).
 """
@@ -64,7 +69,13 @@ class ReferenceStart:
             return
         self.gait = gait if gait is not None else load_gait(cfg)
         self.speed = float(cfg.get("reference_init_speed", 1.2))
+        self.plant = bool(cfg.get("reference_init_plant", True))
         self.model, self.l2m = model, l2m
+        self.feet = np.array([model.geom(g).id for gs in body.feet.values() for g in gs], int)
+        slides = [j for j in body.root_joints
+                  if model.joint(j).type[0] == mujoco.mjtJoint.mjJNT_SLIDE]
+        self.slide_jnt = np.array([model.joint(j).id for j in slides], int)
+        self.slide_v = np.array([model.joint(j).dofadr[0] for j in slides], int)
         shared = [j for j in self.gait.names if j in body.joints]
         if not shared:
             raise KeyError(f"the reference gait's joints {self.gait.names} are none of the "
@@ -102,7 +113,23 @@ class ReferenceStart:
             qvel[i, self.v_adr] = vel[r, self.cols]
             qvel[i, vx] = self.speed
             qpos[i, ty] += clearance - self._lowest(qpos[i])
+            if self.plant:
+                qvel[i, self.slide_v] -= self.foot_velocity(qpos[i], qvel[i])
         return rows, phase
+
+    def foot_velocity(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """Velocity of the lowest foot contact geom along each root slide axis: subtracted
+        from the slides' velocities, it leaves that foot at rest (the slides translate the
+        whole body)."""
+        d = self._scratch
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+        mujoco.mj_comVel(self.model, d)
+        g = self.feet[np.argmin(d.geom_xpos[self.feet, 2] - self.model.geom_rbound[self.feet])]
+        v6 = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_GEOM, int(g), v6, 0)
+        return d.xaxis[self.slide_jnt] @ v6[3:]
 
 
 SAGITTAL = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r",
@@ -116,7 +143,10 @@ class GaitTracker:
     phase (``phase_off``, set by a mid-gait start); `state` gives the imitation terms'
     inputs (``imit_*``) and the phase as (sin, cos) for an observed ``phase`` group. Config
     ``imitation``: ``joints`` (default the six sagittal hip/knee/ankle joints),
-    ``alpha_pos`` (10 /rad^2), ``alpha_vel`` (0.1 s^2/rad^2), ``phase0``.
+    ``alpha_pos`` (10 /rad^2), ``alpha_vel`` (0.1 s^2/rad^2), ``phase0``, ``max_error``
+    (rad; null: off): early termination when the RMS joint-angle error to the reference
+    exceeds it (DeepMimic's early termination, Peng et al. 2018, in its pose-error form):
+    episodes that leave the cycle end instead of filling the buffer with falls.
     """
 
     def __init__(self, cfg: Mapping[str, Any], gait: Any, model: mujoco.MjModel,
@@ -137,6 +167,18 @@ class GaitTracker:
         self.period = len(gait.positions) * control_dt
         self.phase0 = float(imit.get("phase0", 0.0))
         self.phase_off = np.zeros(n)
+        err = imit.get("max_error")
+        self.max_error = None if err is None else float(err)
+        if self.max_error is not None and not self.max_error > 0:
+            raise ValueError(f"env.imitation.max_error={err}: a positive angle in rad "
+                             "(RMS over the imitation joints), or null to disable")
+
+    def deviated(self, s: Any) -> np.ndarray:
+        """[N] worlds whose RMS joint error to the reference exceeds ``max_error``."""
+        if self.max_error is None:
+            return np.zeros(len(s.imit_q), bool)
+        rms = np.sqrt(((s.imit_q - s.imit_q_ref) ** 2).mean(1))
+        return rms > self.max_error
 
     def phase_at(self, steps: np.ndarray) -> np.ndarray:
         """Each world's gait phase after ``steps`` control steps of its episode."""

@@ -24,9 +24,9 @@ initialisation, `loco.envs.tasks.reference_start`; ``+env.reference_init_speed``
 and ``+env.gait_reference`` as for AmputeeWalk): not in paper 000, a way to show the agent
 walking states it cannot reach from standing. The imitation terms of paper 002
 (``imitation_pos``, ``imitation_vel``; ``+env.imitation={joints, alpha_pos, alpha_vel,
-phase0}``, default the six sagittal joints) track the reference from that start phase
-(phase0 for a standing start); ``+env.observe_phase=true`` adds the phase as a ``phase``
-observation group (sin, cos).
+phase0, max_error}``, default the six sagittal joints) track the reference from that start
+phase (phase0 for a standing start); ``max_error`` ends an episode that leaves the reference
+pose; ``+env.observe_phase=true`` adds the phase as a ``phase`` observation group (sin, cos).
 """
 
 from __future__ import annotations
@@ -224,7 +224,8 @@ class WalkTask(Task):
         )
 
     def terminated(self, s: SimpleNamespace) -> np.ndarray:
-        return s.q["root_q"][:, 1] < self.fall_height
+        fell = s.q["root_q"][:, 1] < self.fall_height
+        return fell | self.tracker.deviated(s) if self.tracker is not None else fell
 
     def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
         if idx is not None:  # after a reset: memory was set in `reset`
