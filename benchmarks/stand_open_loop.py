@@ -7,9 +7,10 @@ deterministic 500-step episode from the `standing` keyframe (`init_noise=0`), 64
 per generation in one batched env; the elite (top 8) refit a diagonal Gaussian.
 
     python benchmarks/stand_open_loop.py [--generations 20] [--seed 0]
+        [--body gait14dof22musc] [--name stand_open_loop]
 
-Writes `benchmarks/results/stand_open_loop.md` and `stand_open_loop.json` (the best vector,
-usable as ddpg_coord's open-loop prior: `algo.init_excitation=<that file>`).
+Writes `benchmarks/results/<name>.md` and `<name>.json` (the best vector, usable as
+ddpg_coord's open-loop prior: `algo.init_excitation=<that file>`).
 """
 
 from __future__ import annotations
@@ -51,9 +52,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--generations", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--body", default="gait14dof22musc")
+    ap.add_argument("--name", default="stand_open_loop")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    env = make_loco_env(load_env_config("stand", num_worlds=POP), seed=args.seed)
+    cfg = dict(body=args.body)
+    env = make_loco_env(load_env_config("stand", num_worlds=POP, **cfg), seed=args.seed)
     names = list(env.task.body.muscles)
     rng = np.random.default_rng(args.seed)
     mean, std = np.full(len(names), 0.5), np.full(len(names), 0.3)
@@ -73,7 +77,8 @@ def main() -> None:
     wall = time.perf_counter() - start
     lines = ["# Stand: the best constant excitation (open loop, cross-entropy method)", "",
              f"`python benchmarks/stand_open_loop.py --generations {args.generations} --seed "
-             f"{args.seed}`: {args.generations} generations x {POP} deterministic 500-step "
+             f"{args.seed} --body {args.body} --name {args.name}`: body `{args.body}`, "
+             f"{args.generations} generations x {POP} deterministic 500-step "
              f"episodes from the `standing` keyframe, {wall:.0f} s.", "",
              f"- zero excitation (passive body): falls after {zero:.0f} steps "
              f"({zero / 100:.2f} s)",
@@ -86,18 +91,19 @@ def main() -> None:
     # the saved vector (full precision: the dynamics are chaotic, 4-decimal rounding once
     # turned 428 steps into 379), replayed alone, and under rounding-sized perturbations
     saved = [float(v) for v in best]
-    one = make_loco_env(load_env_config("stand", num_worlds=1), seed=args.seed)
+    one = make_loco_env(load_env_config("stand", num_worlds=1, **cfg), seed=args.seed)
     replayed = float(standing_steps(one, np.asarray([saved]))[0])
     rng = np.random.default_rng(args.seed)
     jitter = np.clip(np.asarray(saved) + rng.uniform(-5e-5, 5e-5, (POP, len(saved))), 0, 1)
     spread = standing_steps(env, jitter)
     lines += ["", f"Replayed from the JSON in a 1-world env: {replayed:.0f} steps. With each "
               f"value moved by up to +-5e-5 ({POP} draws): min {spread.min():.0f}, median "
-              f"{np.median(spread):.0f}, max {spread.max():.0f} steps: the open-loop pattern "
-              "is chaotic, so small changes decide when it falls."]
+              f"{np.median(spread):.0f}, max {spread.max():.0f} steps"
+              + (": the open-loop pattern is chaotic, so small changes decide when it falls."
+                 if spread.min() < spread.max() else ": unchanged by these perturbations.")]
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "stand_open_loop.md").write_text("\n".join(lines) + "\n")
-    (OUT / "stand_open_loop.json").write_text(json.dumps(
+    (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
+    (OUT / f"{args.name}.json").write_text(json.dumps(
         {"muscles": names, "excitation": saved, "standing_steps": best_steps,
          "replayed_steps": replayed}, indent=1) + "\n")
     print("\n".join(lines))
