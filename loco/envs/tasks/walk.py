@@ -20,8 +20,9 @@ target direction in this step, under the same upright gate. The IMU reference is
 ``imu_*`` term is in the reward.
 
 ``+env.reference_init=p`` starts a reset world mid-gait with probability p (reference state
-initialisation, `loco.envs.tasks.reference_start`; ``+env.reference_init_speed``, 1.2 m/s,
-and ``+env.gait_reference`` as for AmputeeWalk): not in paper 000, a way to show the agent
+initialisation, `loco.envs.tasks.reference_start`: the stance foot planted, or with
+``+env.reference_init_plant=false`` the pelvis at ``+env.reference_init_speed``, 1.2 m/s;
+``+env.gait_reference`` as for AmputeeWalk): not in paper 000, a way to show the agent
 walking states it cannot reach from standing. The imitation terms of paper 002
 (``imitation_pos``, ``imitation_vel``; ``+env.imitation={joints, alpha_pos, alpha_vel,
 phase0, max_error}``, default the six sagittal joints) track the reference from that start
