@@ -81,8 +81,8 @@ def main() -> None:
     for label, part in (("first", done.head(q)), ("last", done.tail(q))):
         lines.append(f"| {label} | {part.episode_length.mean():.0f} | "
                      + " | ".join(f"{part[c].mean():.2f}" for c in cols) + " |")
-    lines += ["", "Deterministic episodes of the last checkpoint:", "",
-              *path_section(rolls, args.name, "start")]
+    lines += ["", "Deterministic episodes of the best checkpoint (best.pt, the best "
+              "evaluation):", "", *path_section(rolls, args.name, "start")]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
