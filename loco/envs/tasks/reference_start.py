@@ -7,8 +7,8 @@ ground clearance, and moving so that the stance foot (the foot whose contact geo
 lowest) stands still: the reference's joint velocities then carry the pelvis forward at the
 speed this body's legs give them. ``reference_init_plant: false`` instead moves the pelvis
 forward at ``reference_init_speed`` (m/s, 1.2), which leaves the stance foot sliding
-(up to 0.7 m/s sideways, 0.4 m/s forward on this reference): its ankle then snaps by ~0.3
-rad in the first 10 ms (the behaviour before 2026-12-17). Used by the
+(up to 0.7 m/s sideways, 0.4 m/s forward on this reference; the behaviour before
+2026-12-17). Used by the
 AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
 (mid-gait starts for paper 000's agent; not in that paper).
 """
