@@ -28,21 +28,6 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
 
 
-def ankle_moment_arms(m: mujoco.MjModel, d: mujoco.MjData, qadr: int,
-                      h: float = 1e-5) -> np.ndarray:
-    """-dl/dq of every tendon about the joint at qpos[qadr] (central difference)."""
-    d2 = mujoco.MjData(m)
-    lengths = []
-    for sign in (1, -1):
-        d2.qpos[:] = d.qpos
-        d2.qpos[qadr] += sign * h
-        mujoco.mj_kinematics(m, d2)
-        mujoco.mj_comPos(m, d2)
-        mujoco.mj_tendon(m, d2)
-        lengths.append(d2.ten_length.copy())
-    return -(lengths[0] - lengths[1]) / (2 * h)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--osim-dir", type=Path, default=ROOT.parent / "shared" / "reference"
@@ -50,6 +35,7 @@ def main() -> None:
     parser.add_argument("--body", default="gait14dof22musc")
     parser.add_argument("--name", default="passive_forces")
     args = parser.parse_args()
+    from loco.assets_build.fit_sites import TendonProbe
     from loco.assets_build.muscles import thelen_mtu_force
     from loco.assets_build.osim import load_osim
     from loco.data.reference import load_gait_reference
@@ -65,7 +51,7 @@ def main() -> None:
     gait = load_gait_reference()
     muscles = [m.actuator(a).name for a in range(m.nu)]
     right = [n for n in muscles if n.endswith("_r")]
-    ank_q = m.joint("ankle_angle_r").qposadr[0]
+    probe = TendonProbe(m)
     mj_f, os_f, mj_tau, os_tau = [], [], [], []
     for k in range(len(gait.positions)):
         mujoco.mj_resetDataKeyframe(m, d, 0) if m.nkey else mujoco.mj_resetData(m, d)
@@ -74,14 +60,14 @@ def main() -> None:
         d.qvel[:] = 0
         d.act[:] = 0
         mujoco.mj_forward(m, d)
-        arms = ankle_moment_arms(m, d, ank_q)
+        pose = {name: float(gait.positions[k, j]) for j, name in enumerate(gait.names)}
         f_mj, f_os, arm = [], [], []
         for n in right:
             a = m.actuator(n).id
             t = m.actuator_trnid[a, 0]
             f_mj.append(-d.actuator_force[a])
             f_os.append(thelen_mtu_force(osim.muscles[n], float(d.ten_length[t]), 0.0))
-            arm.append(arms[t])  # moment arm about the ankle (positive: dorsiflexor)
+            arm.append(probe.moment_arm(t, "ankle_angle_r", pose))  # positive: dorsiflexor
         f_mj, f_os, arm = np.array(f_mj), np.array(f_os), np.array(arm)
         mj_f.append(f_mj), os_f.append(f_os)
         mj_tau.append(-(arm * f_mj).sum()), os_tau.append(-(arm * f_os).sum())

@@ -589,10 +589,10 @@ def build_mjcf(osim: OsimModel, variant: Variant, terrain: str = "flat",
     _fit_sites(b, m1, root)
     m1 = _compile(root, assets)
     lr = _tendon_lengths_on_grid(m1, b.ranges)
+    if variant.tendon not in ("rigid", "elastic"):
+        raise ValueError(f"Variant.tendon={variant.tendon!r}: rigid or elastic")
+    mapping = map_muscle_elastic if variant.tendon == "elastic" else map_muscle
     for mname in b.muscle_names:
-        if variant.tendon not in ("rigid", "elastic"):
-            raise ValueError(f"Variant.tendon={variant.tendon!r}: rigid or elastic")
-        mapping = map_muscle_elastic if variant.tendon == "elastic" else map_muscle
         b.info.muscles[mname] = mapping(osim.muscles[mname], lr[mname], variant.strength)
     b.actuators(root)
     b.sensors(root)

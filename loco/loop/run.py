@@ -318,20 +318,7 @@ def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
     if "num_worlds" in out:
         out["num_worlds"] = 1
     extra = cfg.get("eval_env") or {}
-    return _merge(out, OmegaConf.to_container(extra, resolve=True)
-                  if isinstance(extra, DictConfig) else dict(extra))
-
-
-def _merge(base: dict, extra: dict) -> dict:
-    """`base` with `extra`'s keys, recursing where both hold a mapping."""
-    out = dict(base)
-    for k, v in extra.items():
-        b = out.get(k)
-        if isinstance(v, dict) and isinstance(b, Mapping):
-            out[k] = _merge(dict(b), v)
-        else:
-            out[k] = v
-    return out
+    return OmegaConf.to_container(OmegaConf.merge(out, extra), resolve=True)
 
 
 def _buffer_mode(cfg: DictConfig) -> str:
