@@ -36,6 +36,44 @@ def overrides(reference_init: float, extra: list[str], env: str = "walk") -> lis
             "algo.target_entropy=box", f"+env.reference_init={reference_init}", *extra]
 
 
+def snapshot_curve(run_dir, name: str, episodes: int = 10) -> list[str]:
+    """Markdown lines and `<name>_snapshots.csv`: for each `checkpoint.snapshots` file, one
+    deterministic episode from standing and `episodes` from random mid-gait starts (mean
+    duration and forward distance); [] without snapshots. Recorded rollouts are reused."""
+    from loco.analysis import gait
+    from loco.analysis.rollout import load_rollout, record_rollout, rollout_path
+
+    snaps = sorted((run_dir / "checkpoints").glob("frames_*.pt"))
+    if not snaps:
+        return []
+    starts = (("standing", 1, None), ("midgait", episodes, {"reference_init": 1.0}))
+    rows = []
+    for f in snaps:
+        row = {"frames": int(f.stem.split("_")[1])}
+        for label, eps, over in starts:
+            path = rollout_path(run_dir, f"{label}{eps}_{f.stem}")
+            if not path.is_file():
+                record_rollout(run_dir, name=path.stem, episodes=eps, checkpoint=f.stem,
+                               env_overrides=over)
+            r = load_rollout(path)
+            table = pd.concat([gait.path_table({label: r}, episode=i) for i in range(eps)])
+            row[f"{label}_s"] = table.steps.mean() * r.dt
+            row[f"{label}_forward_m"] = table.forward_m.mean()
+            row[f"{label}_forward_max_m"] = table.forward_m.max()
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    df.to_csv(OUT / f"{name}_snapshots.csv", index=False, float_format="%.3f")
+    lines = ["", f"Policy snapshots (`checkpoint.snapshots=true`; `{name}_snapshots.csv`): "
+             f"one deterministic episode from standing, {episodes} from random mid-gait starts "
+             "(mean, and the longest forward distance):", "",
+             "| frames | standing s | standing forward m | mid-gait s | mid-gait forward m "
+             "| mid-gait best m |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r.frames} | {r.standing_s:.2f} | {r.standing_forward_m:.2f} | "
+              f"{r.midgait_s:.2f} | {r.midgait_forward_m:.2f} | {r.midgait_forward_max_m:.2f} |"
+              for r in df.itertuples()]
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--frames", type=int, default=200_000)
@@ -82,7 +120,8 @@ def main() -> None:
         lines.append(f"| {label} | {part.episode_length.mean():.0f} | "
                      + " | ".join(f"{part[c].mean():.2f}" for c in cols) + " |")
     lines += ["", "Deterministic episodes of the best checkpoint (best.pt, the best "
-              "evaluation):", "", *path_section(rolls, args.name, "start")]
+              "evaluation):", "", *path_section(rolls, args.name, "start"),
+              *snapshot_curve(run_dir, args.name)]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

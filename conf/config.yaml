@@ -20,6 +20,8 @@ resume: null              # path of a run folder to continue
 checkpoint:
   buffer: stop            # replay buffer too: stop (at the end and at Ctrl-C/SIGTERM), true (every
                           #   checkpoint; large), false (never); an off-policy resume needs it
+  snapshots: false        # true: also keep the policy at every checkpoint as
+                          #   checkpoints/frames_<N>.pt (no optimiser/buffer; for learning curves)
 progress: true            # tqdm progress bar
 
 hydra:

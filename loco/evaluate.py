@@ -61,7 +61,8 @@ class LoadedPolicy:
 def load_policy(run: str | Path, checkpoint: str = "auto", device: str = "cpu"
                 ) -> LoadedPolicy:
     """Rebuild a run folder's modules from `config.yaml` and load `checkpoints/<checkpoint>.pt`
-    (`auto`: best.pt when there is one, else last.pt)."""
+    (`auto`: best.pt when there is one, else last.pt; `frames_<N>`: a `checkpoint.snapshots`
+    file)."""
     from loco.envs import make_env
 
     run_dir = Path(run)
@@ -72,8 +73,10 @@ def load_policy(run: str | Path, checkpoint: str = "auto", device: str = "cpu"
     ckpt_dir = run_dir / "checkpoints"
     if checkpoint == "auto":
         checkpoint = "best" if (ckpt_dir / "best.pt").is_file() else "last"
-    if checkpoint not in ("best", "last"):
-        raise ValueError(f"checkpoint={checkpoint!r}: choose best, last or auto.")
+    if not (ckpt_dir / f"{checkpoint}.pt").is_file():
+        have = sorted(f.stem for f in ckpt_dir.glob("*.pt"))
+        raise ValueError(f"checkpoint={checkpoint!r}: {run_dir} has no checkpoints/"
+                         f"{checkpoint}.pt; choose auto or one of {have}.")
     payload = load_file(ckpt_dir / f"{checkpoint}.pt")
     check_same_config(OmegaConf.create(payload["config"]), cfg, f"{checkpoint}.pt",
                       int(payload["frames"]))

@@ -130,6 +130,33 @@ def test_nstep_entropy_bonus_ignores_saturated_stored_actions():
     torch.testing.assert_close(at_edge, inside)
 
 
+
+def test_nstep_update_runs_the_actor_twice_and_its_sample_feeds_the_bonus():
+    """One update samples the actor at the next states and once at the segment states: that
+    sample serves the actor loss and, detached, the intermediate steps' entropy bonus."""
+    actor, critic = nets(heads=2)
+    loss = VectorSACLoss(actor, critic, term_names=["a"], weights=[1.0], gamma=0.9,
+                         n_steps=3, alpha_init=0.5, action_spec=SPEC)
+    seg = transitions(4 * 6).reshape(4, 6)
+    calls = []
+    first = next(m for m in actor.modules() if isinstance(m, torch.nn.Linear))
+    handle = first.register_forward_hook(lambda *_: calls.append(1))
+    loss(seg.clone())
+    handle.remove()
+    assert len(calls) == 2
+    flat, mask = seg.reshape(-1), torch.ones(4, 6, dtype=torch.bool)
+    boot = loss._bootstrap(flat)
+    logp = torch.full((24,), -3.0)
+    t1 = loss._targets(flat, mask, boot, logp)
+    t2 = loss._targets(flat, mask, boot, logp - 1.0)  # bonus +alpha per intermediate step
+    gap = (t2 - t1).view(4, 6, 2)
+    # entropy head: alpha (gamma + gamma^2) with two intermediate steps, alpha gamma with one
+    # (the segment's second-last step), none at its last step; the term head is untouched
+    want = torch.tensor([0.5 * (0.9 + 0.81)] * 4 + [0.5 * 0.9, 0.0]).expand(4, 6)
+    torch.testing.assert_close(gap[..., 1], want)
+    torch.testing.assert_close(gap[..., 0], torch.zeros(4, 6))
+
+
 def test_box_target_entropy_scales_with_the_action_box():
     from torchrl.data import Bounded as B
 

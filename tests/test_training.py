@@ -120,6 +120,26 @@ def test_default_saves_the_buffer_only_at_the_end_and_resumes_with_it(tmp_path):
                          tmp_path / "bad")
 
 
+
+def test_snapshots_keep_the_policy_of_every_checkpoint(tmp_path):
+    """checkpoint.snapshots=true: each checkpoint also leaves checkpoints/frames_<N>.pt (the
+    modules at that frame, no optimiser state), loadable by name; a missing name is refused
+    with the names there are."""
+    from loco.evaluate import load_policy
+
+    run_dir = tmp_path / "run"
+    train_in_process(make_cfg("+algo=sac", *SAC_FAST, "eval_every=0", "checkpoint_every=400",
+                              "total_frames=800", "checkpoint.snapshots=true"), run_dir)
+    snaps = sorted(f.name for f in (run_dir / "checkpoints").glob("frames_*.pt"))
+    assert snaps == [f"frames_{n:09d}.pt" for n in (400, 800)]
+    first, last = load_policy(run_dir, "frames_000000400"), load_policy(run_dir, "last")
+    assert first.payload["frames"] == 400 and "optims" not in first.payload
+    a, b = (lp.modules["actor"].state_dict() for lp in (first, last))
+    assert any(not torch.equal(a[k], b[k]) for k in a), "the policy moved between them"
+    with pytest.raises(ValueError, match="frames_000000400"):
+        load_policy(run_dir, "frames_000000150")
+
+
 def test_eval_env_overrides_reach_evaluations_only(tmp_path):
     from loco.loop.run import Run, eval_env_config
 

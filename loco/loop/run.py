@@ -263,6 +263,9 @@ class Run:
         path = self.ckpt_dir / "last.pt"
         ckpt.save_file(payload, path)
         ckpt.prune_buffers(self.ckpt_dir, keep)
+        if self.cfg.checkpoint.get("snapshots", False):  # the policy as it was at this frame
+            ckpt.save_file(self._payload_now(with_training_state=False),
+                           self.ckpt_dir / f"{snapshot_name(self.frames)}.pt")
         return path
 
     def close(self) -> None:
@@ -319,6 +322,11 @@ def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
         out["num_worlds"] = 1
     extra = cfg.get("eval_env") or {}
     return OmegaConf.to_container(OmegaConf.merge(out, extra), resolve=True)
+
+
+def snapshot_name(frames: int) -> str:
+    """`checkpoint.snapshots`' name for the modules at `frames` (a `load_policy` checkpoint)."""
+    return f"frames_{int(frames):09d}"
 
 
 def _buffer_mode(cfg: DictConfig) -> str:

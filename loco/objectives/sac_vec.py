@@ -87,24 +87,38 @@ class VectorSACLoss(SACLoss):
             return torch.cat([q[..., :-1], q[..., -1:] + entropy.unsqueeze(-1)], -1)
         return q + entropy.unsqueeze(-1)
 
-    @torch.no_grad()
-    def _targets(self, flat: TensorDictBase, mask: torch.Tensor) -> torch.Tensor:
-        B, L = mask.shape
-        alpha = self._alpha
-        next_td = flat.get("next").copy()
+    def _policy_sample(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+        """A reparameterised action and its log-prob from the actor's current parameters."""
         with set_exploration_type(ExplorationType.RANDOM), self.actor_network_params.to_module(
             self.actor_network, preserve_module_state=False
         ):
-            next_action, next_log_prob = compute_rsample_log_prob(
-                self.actor_network.get_dist(next_td)
-            )
-            state_log_prob = None
-            if self.n_steps > 1:  # entropy at the intermediate states, from a fresh sample:
-                # the stored action's log-prob diverges at a saturated (0/1) excitation
-                _, state_log_prob = compute_rsample_log_prob(self.actor_network.get_dist(flat))
+            return compute_rsample_log_prob(self.actor_network.get_dist(td))
+
+    @torch.no_grad()
+    def _bootstrap(self, flat: TensorDictBase) -> torch.Tensor:
+        """`[B * L, n_heads]`: the smaller target twin's Q at each next state under a fresh
+        action (value-rescaling undone), its entropy bonus added."""
+        next_td = flat.get("next").copy()
+        next_action, next_log_prob = self._policy_sample(next_td)
         next_td.set(self.tensor_keys.action, next_action)
         q_next = self.h.inverse(self._q(next_td, self.target_qvalue_network_params)).min(0)[0]
-        boot = self._entropy_to_heads(q_next, -alpha * next_log_prob.reshape(-1))
+        return self._entropy_to_heads(q_next, -self._alpha * next_log_prob.reshape(-1))
+
+    @torch.no_grad()
+    def _targets(self, flat: TensorDictBase, mask: torch.Tensor,
+                 boot: torch.Tensor | None = None,
+                 state_log_prob: torch.Tensor | None = None) -> torch.Tensor:
+        """Per-head (n-step, rescaled) TD targets `[B * L, n_heads]` from `_bootstrap` values
+        and, for the intermediate steps' entropy bonus (n > 1), the actor's log-prob of a
+        fresh action at each segment state; each is drawn here if not given."""
+        B, L = mask.shape
+        alpha = self._alpha
+        boot = self._bootstrap(flat) if boot is None else boot
+        if self.n_steps == 1:  # no intermediate states
+            state_log_prob = None
+        elif state_log_prob is None:  # a fresh sample, not the stored action's log-prob: that
+            # diverges at a saturated (0/1) excitation
+            state_log_prob = self._policy_sample(flat)[1]
         rewards = flat.get(("next", self.reward_key)).reshape(B * L, -1).to(boot.dtype)
         if rewards.shape[-1] != len(self.term_names):
             raise ValueError(
@@ -138,8 +152,13 @@ class VectorSACLoss(SACLoss):
         step_w = mask.float() * (1.0 if weights is None else weights)
         norm = mask.sum().clamp_min(1)
 
-        # Critic: every head and twin regresses on its own (rescaled, n-step) target.
-        target = self._targets(flat, mask)
+        # Critic: every head and twin regresses on its own (rescaled, n-step) target. The
+        # actor's sample at the segment states serves the actor loss below and, detached, the
+        # intermediate steps' entropy bonus (one actor pass instead of two; drawn after the
+        # next states' sample, as SACLoss does).
+        boot = self._bootstrap(flat)
+        action, log_prob = self._policy_sample(flat)
+        target = self._targets(flat, mask, boot, log_prob.detach())
         pred = self._q(flat, self.qvalue_network_params).view(-1, B, L, self.n_heads)
         per_step = distance_loss(pred, target.expand_as(pred), self.loss_function).sum(-1).sum(0)
         loss_qvalue = (per_step * step_w).sum() / norm
@@ -153,10 +172,6 @@ class VectorSACLoss(SACLoss):
         )
 
         # Actor (Eq. 8): maximise w . Q (+ Q_entropy) - alpha log pi, critics detached.
-        with set_exploration_type(ExplorationType.RANDOM), self.actor_network_params.to_module(
-            self.actor_network, preserve_module_state=False
-        ):
-            action, log_prob = compute_rsample_log_prob(self.actor_network.get_dist(flat))
         q_in = flat.select(*self.qvalue_network.in_keys, strict=False)
         q_in.set(self.tensor_keys.action, action)
         q = self.h.inverse(self._q(q_in, self.qvalue_network_params.detach())).min(0)[0]
