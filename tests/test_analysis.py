@@ -206,3 +206,35 @@ def test_notebook_runs_headless(sweep, tmp_path, name):
                         kernel_name="python3", cwd=str(ROOT), progress_bar=False)
     assert '"image/png"' in out.read_text(), "the notebook shows its figures"
     assert any(is_png(p) for p in (tmp_path / "fig").glob("*.png"))
+
+
+IMITATE = ["+algo=sac_vec", "env=walk", "progress=false", "eval_every=0",
+           "frames_per_batch=100", "collector.init_random_frames=100", "buffer.batch_size=16",
+           "algo.actor.hidden=32", "algo.critic.hidden=32", "env.num_worlds=2",
+           "total_frames=100", "+env.observe_phase=true", "+env.reference_init=1.0",
+           "+env.reward.terms.imitation_pos=1.0"]
+
+
+def test_imitation_terminations_record_the_phase_and_error_an_episode_ended_at(tmp_path):
+    """Each world's end phase is its start phase plus its steps on the reference clock; a
+    world that did not fall ended beyond max_error (RMS); without early termination the
+    analysis refuses the run."""
+    from loco.analysis.terminations import imitation_terminations, summary_lines
+
+    run = tmp_path / "run"
+    train_in_process(make_cfg(*IMITATE, "+env.imitation.max_error=0.1"), run)
+    t = imitation_terminations(run, worlds=6, max_steps=40)
+    period = 110 * t.control_dt  # the reference cycle: 110 control steps
+    want = (t.start_phase + t.steps * t.control_dt / period) % 1.0
+    np.testing.assert_allclose(t.end_phase, want, atol=1e-9)
+    deviated = t.ended & ~t.fell
+    assert deviated.any()
+    rms = np.sqrt((t.error[deviated] ** 2).mean(1))
+    assert (rms > 0.1).all()
+    assert t.excitation_before.shape == (6, 22) and len(t.joint_names) == 6
+    text = "\n".join(summary_lines(t))
+    assert "mid-gait starts" in text and "knee_angle_r" in text and "vasti_r" in text
+    plain = tmp_path / "plain"
+    train_in_process(make_cfg(*IMITATE), plain)
+    with pytest.raises(ValueError, match="max_error"):
+        imitation_terminations(plain, worlds=2, max_steps=5)
