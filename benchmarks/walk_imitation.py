@@ -60,16 +60,22 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10) -> list[str]:
             row[f"{label}_s"] = table.steps.mean() * r.dt
             row[f"{label}_forward_m"] = table.forward_m.mean()
             row[f"{label}_forward_max_m"] = table.forward_m.max()
+            row[f"{label}_foot_steps"] = table.foot_steps.mean()
+            row[f"{label}_stepped_m"] = table.stepped_m.mean()
         rows.append(row)
     df = pd.DataFrame(rows)
     df.to_csv(OUT / f"{name}_snapshots.csv", index=False, float_format="%.3f")
     lines = ["", f"Policy snapshots (`checkpoint.snapshots=true`; `{name}_snapshots.csv`): "
              f"one deterministic episode from standing, {episodes} from random mid-gait starts "
-             "(mean, and the longest forward distance):", "",
+             "(mean, and the longest forward distance; steps: alternating foot landings after "
+             ">= 0.2 s in the air, `loco.analysis.gait.foot_steps`; stepped m: forward distance "
+             "at the last one, without the final fall):", "",
              "| frames | standing s | standing forward m | mid-gait s | mid-gait forward m "
-             "| mid-gait best m |", "|---|---|---|---|---|---|"]
+             "| mid-gait best m | mid-gait steps | mid-gait stepped m |",
+             "|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r.frames} | {r.standing_s:.2f} | {r.standing_forward_m:.2f} | "
-              f"{r.midgait_s:.2f} | {r.midgait_forward_m:.2f} | {r.midgait_forward_max_m:.2f} |"
+              f"{r.midgait_s:.2f} | {r.midgait_forward_m:.2f} | {r.midgait_forward_max_m:.2f} | "
+              f"{r.midgait_foot_steps:.1f} | {r.midgait_stepped_m:.2f} |"
               for r in df.itertuples()]
     return lines
 

@@ -76,6 +76,22 @@ def test_heel_strikes_and_cycles_of_known_contact():
     np.testing.assert_allclose(normalise_cycle(np.arange(11.0), 5), [0.0, 2.5, 5.0, 7.5, 10.0])
 
 
+def test_foot_steps_alternate_and_skip_hops():
+    """A falling body's short hops and same-foot re-landings are not steps."""
+    grf = np.zeros((120, 2))
+    grf[:40, 0] = 1.0           # right stance from the start: no step
+    grf[30:70, 1] = 1.0         # left lands at 30 after 30 steps in the air: step
+    grf[50:60, 0] = 1.0         # right hops down 10 steps after lifting off: too short
+    grf[85:100, 1] = 1.0        # left again, after 15 steps up: too short (0.2 s = 20)
+    grf[95:, 0] = 1.0           # right lands at 95, 35 steps after its hop: step
+    xy = np.stack([np.arange(120) * 0.01, np.zeros(120)], 1)
+    r = Rollout("hops", 0.01, np.array([120.0]), {"grf": grf[None], "ground_xy": xy[None]})
+    assert G.foot_steps(r).tolist() == [30, 95]
+    assert G.foot_steps(r, min_swing_s=0.05).tolist() == [30, 50, 85, 95]
+    table = G.path_table(r)
+    assert table.foot_steps.item() == 2 and table.stepped_m.item() == pytest.approx(0.95)
+
+
 # ---- joint kinematics (paper 002) ------------------------------------------------------
 @needs_mpl
 def test_kinematics_of_a_body_on_the_reference_is_exact_and_offsets_show(tmp_path):
@@ -143,6 +159,11 @@ def test_pelvis_path_from_known_traces(tmp_path):
     steps = int(r.lengths[0])
     assert table.forward_m.item() == pytest.approx(1.2 * (steps - 1) * 0.01)
     assert table.lateral_max_m.item() == pytest.approx(0.02, abs=1e-3)
+    # 3 cycles from a left strike at step 10: left at 10 + k P (k = 0..3), right at 10 + P/2,
+    # 10 + 3P/2, 10 + 5P/2; the right foot already down at step 0 is no step
+    period = len(load_gait_reference().positions)
+    assert table.foot_steps.item() == 7
+    assert table.stepped_m.item() == pytest.approx(1.2 * (10 + 3 * period) * 0.01)
     fig = G.pelvis_path({"a": r}, save=tmp_path / "path.png")
     assert is_png(tmp_path / "path.png")
     assert fig.axes[0].get_xlabel() == "forward (m)"

@@ -18,7 +18,13 @@ import numpy as np
 import pandas as pd
 
 from loco.analysis.plots import _done, figure
-from loco.analysis.rollout import Rollout, gait_cycles, load_rollout, normalise_cycle
+from loco.analysis.rollout import (
+    Rollout,
+    gait_cycles,
+    heel_strikes,
+    load_rollout,
+    normalise_cycle,
+)
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -207,19 +213,40 @@ def imu_tracking(data: Many, reference: ImuReference | None = None,
 def path_table(data: Many, target: tuple[float, float] | None = (5.0, 0.0),
                episode: int = 0) -> pd.DataFrame:
     """Per rollout: distance walked forward, final / max lateral deviation from the straight
-    line to `target`, and the final distance to it (m)."""
+    line to `target`, the final distance to it (m), the foot steps (`foot_steps`) and the
+    forward distance at the last one (`stepped_m`: what stepping covered, without the fall
+    that ends an episode)."""
     rows = []
     for label, r in rollouts(data).items():
         xy = r.episode("ground_xy", episode)
         xy = xy - xy[0]
+        strikes = foot_steps(r, episode)
         row: dict[str, Any] = {"rollout": label, "steps": len(xy),
                                "forward_m": float(xy[-1, 0]),
                                "lateral_final_m": float(xy[-1, 1]),
-                               "lateral_max_m": float(np.abs(xy[:, 1]).max())}
+                               "lateral_max_m": float(np.abs(xy[:, 1]).max()),
+                               "foot_steps": len(strikes),
+                               "stepped_m": float(xy[strikes[-1], 0]) if len(strikes) else 0.0}
         if target is not None:
             row["to_target_m"] = float(np.hypot(*(np.asarray(target) - xy[-1])))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def foot_steps(r: Rollout, episode: int = 0, min_swing_s: float = 0.2) -> np.ndarray:
+    """Steps (indices) where a foot lands after at least `min_swing_s` in the air and it is
+    the other foot than at the previous landing: alternating steps, so that a falling
+    body's bouncing or scuffing feet (contact chatter, short hops) are not counted."""
+    grf = r.episode("grf", episode)
+    swing = max(1, round(min_swing_s / r.dt))
+    events = sorted((int(k), foot) for foot in range(2)
+                    for k in heel_strikes(grf[:, foot], min_swing=swing))
+    out, last = [], None
+    for k, foot in events:
+        if foot != last:
+            out.append(k)
+            last = foot
+    return np.asarray(out, int)
 
 
 def pelvis_path(data: Many, target: tuple[float, float] | None = (5.0, 0.0),
