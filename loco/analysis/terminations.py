@@ -78,7 +78,7 @@ def imitation_terminations(run: str | Path, checkpoint: str = "auto", worlds: in
                 steps[new], ended[new] = t + 1, True
                 end_phase[new] = s.phase[new]
                 error[new] = (s.imit_q - s.imit_q_ref)[new]
-                fell[new] = (s.q["root_q"][:, 1] < task.fall_height)[new]
+                fell[new] = task.fell(s)[new]
             if ended.all():
                 break
             td = step_mdp(td)

@@ -112,8 +112,12 @@ class AmputeeWalkTask(Task):
             pelvis_dx=x - self.prev_x, pelvis_x=x, **self.tracker.state(b, self.t),
         )
 
+    def fell(self, s: SimpleNamespace) -> np.ndarray:
+        """[N] pelvis below ``fall_height``."""
+        return s.q["root_q"][:, 1] < self.fall_height
+
     def terminated(self, s: SimpleNamespace) -> np.ndarray:
-        return (s.q["root_q"][:, 1] < self.fall_height) | self.tracker.deviated(s)
+        return self.fell(s) | self.tracker.deviated(s)
 
     def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
         if idx is None:

@@ -224,8 +224,12 @@ class WalkTask(Task):
             imu_ref_rpy=self.imu_ref[t_ref], **rel,
         )
 
+    def fell(self, s: SimpleNamespace) -> np.ndarray:
+        """[N] pelvis below ``fall_height``."""
+        return s.q["root_q"][:, 1] < self.fall_height
+
     def terminated(self, s: SimpleNamespace) -> np.ndarray:
-        fell = s.q["root_q"][:, 1] < self.fall_height
+        fell = self.fell(s)
         return fell | self.tracker.deviated(s) if self.tracker is not None else fell
 
     def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
