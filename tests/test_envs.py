@@ -388,6 +388,29 @@ def test_imitation_max_error_ends_episodes_that_leave_the_reference():
     assert not off.task.terminated(s).any()  # max_error unset: falls only
 
 
+def test_imitation_error_window_tolerates_a_timing_lag():
+    """error_window: a pose that is the reference 0.08 s ahead of the clock is within
+    max_error with a 0.1 s window (smallest error over nearby phases), not with 0.05 s;
+    a window of half the period or more is refused."""
+    ended = {}
+    for w in (0.05, 0.1):
+        imit = {"max_error": 0.02, "error_window": w}
+        env = make_loco_env(env_cfg("walk", 4, reference_init=1.0, imitation=imit,
+                                    reward={"terms": {"imitation_pos": 1.0}}), seed=4)
+        env.reset()
+        task, tr = env.task, env.task.tracker
+        s = task.state(env.sim, np.zeros((4, 22)))
+        ahead = tr.gait.at_phase((s.phase + 0.08 / tr.period) % 1.0)[0]
+        s.imit_q = np.asarray(ahead)[:, tr.cols]
+        assert np.sqrt(((s.imit_q - s.imit_q_ref) ** 2).mean(1)).min() > 0.02
+        ended[w] = tr.deviated(s)
+        np.testing.assert_allclose(tr.pose_error(s)[~ended[w]], 0.0, atol=1e-9)
+    assert ended[0.05].all() and not ended[0.1].any()
+    with pytest.raises(ValueError, match="error_window"):
+        make_loco_env(env_cfg("walk", 1, imitation={"max_error": 0.3, "error_window": 5.0},
+                              reward={"terms": {"imitation_pos": 1.0}}), seed=0)
+
+
 def test_step_advance_does_not_pay_the_passive_fall():
     """Zero excitation collapses the body (about 1.1 s); the pelvis velocity bonus pays
     that fall, step_advance does not (benchmarks/results/walk_survival.md)."""

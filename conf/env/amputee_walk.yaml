@@ -31,6 +31,8 @@ imitation:
   phase0: 0.0               # gait phase at reset
   max_error: null           # rad: end the episode when the RMS joint error exceeds it
                             #   (DeepMimic early termination; not in paper 002)
+  error_window: 0.0         # s: that error is the smallest over reference phases this near
+                            #   the clock (tolerates a gait that lags or leads the cycle)
 reward:
   terms:                    # Eq. 3.4: 0.6 imitation + 0.4 goal
     imitation_pos: 0.6

@@ -146,7 +146,10 @@ class GaitTracker:
     ``alpha_pos`` (10 /rad^2), ``alpha_vel`` (0.1 s^2/rad^2), ``phase0``, ``max_error``
     (rad; null: off): early termination when the RMS joint-angle error to the reference
     exceeds it (DeepMimic's early termination, Peng et al. 2018, in its pose-error form):
-    episodes that leave the cycle end instead of filling the buffer with falls.
+    episodes that leave the cycle end instead of filling the buffer with falls;
+    ``error_window`` (s, default 0): the error is the smallest RMS over reference phases
+    within that time of the clock, so a gait that lags or leads the cycle by up to the
+    window is not ended (the reference knee flexes 0.66 rad in 0.15 s at push-off).
     """
 
     def __init__(self, cfg: Mapping[str, Any], gait: Any, model: mujoco.MjModel,
@@ -172,13 +175,29 @@ class GaitTracker:
         if self.max_error is not None and not self.max_error > 0:
             raise ValueError(f"env.imitation.max_error={err}: a positive angle in rad "
                              "(RMS over the imitation joints), or null to disable")
+        window = float(imit.get("error_window", 0.0) or 0.0)
+        if not 0.0 <= window < self.period / 2:
+            raise ValueError(f"env.imitation.error_window={window}: seconds in "
+                             f"[0, {self.period / 2:g}) (half the gait period)")
+        k = int(round(window / control_dt))
+        self.window_offsets = np.arange(-k, k + 1) * control_dt / self.period
 
     def deviated(self, s: Any) -> np.ndarray:
         """[N] worlds whose RMS joint error to the reference exceeds ``max_error``."""
         if self.max_error is None:
             return np.zeros(len(s.imit_q), bool)
-        rms = np.sqrt(((s.imit_q - s.imit_q_ref) ** 2).mean(1))
-        return rms > self.max_error
+        return self.pose_error(s) > self.max_error
+
+    def pose_error(self, s: Any) -> np.ndarray:
+        """[N] RMS joint-angle error to the reference, the smallest over the phases within
+        ``error_window`` of each world's clock (the clock's own phase alone when 0)."""
+        if len(self.window_offsets) == 1:
+            return np.sqrt(((s.imit_q - s.imit_q_ref) ** 2).mean(1))
+        best = np.full(len(s.imit_q), np.inf)
+        for off in self.window_offsets:
+            q_ref = np.asarray(self.gait.at_phase((s.phase + off) % 1.0)[0])[:, self.cols]
+            best = np.minimum(best, np.sqrt(((s.imit_q - q_ref) ** 2).mean(1)))
+        return best
 
     def phase_at(self, steps: np.ndarray) -> np.ndarray:
         """Each world's gait phase after ``steps`` control steps of its episode."""
