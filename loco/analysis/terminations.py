@@ -35,6 +35,7 @@ class Terminations:
     control_dt: float
     max_error: float
     window: int
+    error_window: float = 0.0  # s: the error is the nearest reference phase's within it
 
     def worst_joint(self) -> np.ndarray:
         """[N] index of the joint farthest from the reference at the end."""
@@ -92,7 +93,8 @@ def imitation_terminations(run: str | Path, checkpoint: str = "auto", worlds: in
                for i in range(model.nu)]
     return Terminations(start, end_phase, steps, ended, fell, error, before,
                         a[alive].mean(0), names, actions, float(task.control_dt),
-                        float(tracker.max_error), int(window))
+                        float(tracker.max_error), int(window),
+                        float(len(tracker.window_offsets) // 2 * task.control_dt))
 
 
 def summary_lines(t: Terminations, bins: int = 10) -> list[str]:
@@ -101,8 +103,9 @@ def summary_lines(t: Terminations, bins: int = 10) -> list[str]:
     dt, ok = t.control_dt, t.ended
     lines = [f"{len(t.steps)} mid-gait starts: episode {np.mean(t.steps) * dt:.2f} s mean, "
              f"{np.median(t.steps) * dt:.2f} s median; ended {ok.mean():.0%} (fell "
-             f"{t.fell.mean():.0%}, left the reference by > {t.max_error:g} rad RMS "
-             f"{(ok & ~t.fell).mean():.0%}).", "",
+             f"{t.fell.mean():.0%}, left the reference by > {t.max_error:g} rad RMS"
+             + (f" at every phase within {t.error_window:g} s" if t.error_window else "")
+             + f" {(ok & ~t.fell).mean():.0%}).", "",
              "| phase | " + " | ".join(f"{i / bins:.1f}" for i in range(bins)) + " |",
              "|---|" + "---|" * bins]
     for label, ph in (("starts", t.start_phase), ("ends", t.end_phase[ok])):
