@@ -148,8 +148,9 @@ class GaitTracker:
     exceeds it (DeepMimic's early termination, Peng et al. 2018, in its pose-error form):
     episodes that leave the cycle end instead of filling the buffer with falls;
     ``error_window`` (s, default 0): the error is the smallest RMS over reference phases
-    within that time of the clock, so a gait that lags or leads the cycle by up to the
-    window is not ended (the reference knee flexes 0.66 rad in 0.15 s at push-off).
+    within that time of the clock (whole control steps), so a gait that lags or leads the
+    cycle by up to the window is not ended (the reference knee flexes 0.66 rad in 0.15 s
+    at push-off).
     """
 
     def __init__(self, cfg: Mapping[str, Any], gait: Any, model: mujoco.MjModel,
