@@ -60,7 +60,7 @@ logger:
 seed: 0
 device: auto
 num_threads: 1
-total_frames: 320000
+total_frames: 400000
 frames_per_batch: 500
 eval_every: 10000
 eval_episodes: 5
