@@ -94,7 +94,7 @@ def imitation_terminations(run: str | Path, checkpoint: str = "auto", worlds: in
     return Terminations(start, end_phase, steps, ended, fell, error, before,
                         a[alive].mean(0), names, actions, float(task.control_dt),
                         float(tracker.max_error), int(window),
-                        float(len(tracker.window_offsets) // 2 * task.control_dt))
+                        float(tracker.error_window))
 
 
 def summary_lines(t: Terminations, bins: int = 10) -> list[str]:

@@ -181,6 +181,7 @@ class GaitTracker:
             raise ValueError(f"env.imitation.error_window={window}: seconds in "
                              f"[0, {self.period / 2:g}) (half the gait period)")
         k = int(round(window / control_dt))
+        self.error_window = k * control_dt
         self.window_offsets = np.arange(-k, k + 1) * control_dt / self.period
 
     def deviated(self, s: Any) -> np.ndarray:
@@ -194,11 +195,11 @@ class GaitTracker:
         ``error_window`` of each world's clock (the clock's own phase alone when 0)."""
         if len(self.window_offsets) == 1:
             return np.sqrt(((s.imit_q - s.imit_q_ref) ** 2).mean(1))
-        best = np.full(len(s.imit_q), np.inf)
-        for off in self.window_offsets:
-            q_ref = np.asarray(self.gait.at_phase((s.phase + off) % 1.0)[0])[:, self.cols]
-            best = np.minimum(best, np.sqrt(((s.imit_q - q_ref) ** 2).mean(1)))
-        return best
+        n, w = len(s.imit_q), len(self.window_offsets)
+        phases = (np.asarray(s.phase)[:, None] + self.window_offsets[None]) % 1.0  # [N, W]
+        q_ref = np.asarray(self.gait.at_phase(phases.ravel())[0])[:, self.cols]
+        err = s.imit_q[:, None] - q_ref.reshape(n, w, -1)
+        return np.sqrt((err ** 2).mean(2)).min(1)
 
     def phase_at(self, steps: np.ndarray) -> np.ndarray:
         """Each world's gait phase after ``steps`` control steps of its episode."""
