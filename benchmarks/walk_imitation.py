@@ -4,11 +4,14 @@ terms on top of a survival term and the forward term `upright_progress`, from sc
 
 The curriculum runs (`walk_curriculum_v2*.md`) stand but do not step forward; this asks
 whether a reference to follow, instead of a goal alone, gets the body through a gait cycle.
-Evaluations start standing (`+eval_env.reference_init=0.0`); the results file also has the
-pelvis path of a deterministic episode from standing and from a mid-gait start.
+Evaluations (and so `best.pt`) start standing (`+eval_env.reference_init=0.0`), or mid-gait
+with `--eval-start midgait` (model selection for a policy that walks once in the cycle but
+not yet from standing); the results file also has the pelvis path of a deterministic
+episode from standing and from a mid-gait start.
 
     python benchmarks/walk_imitation.py [--frames 200000] [--seed 0] [--reference-init 0.8]
         [--override KEY=VALUE ...] [--name walk_imitation] [--env walk|walk_planar]
+        [--eval-start standing|midgait]
 """
 
 from __future__ import annotations
@@ -28,11 +31,14 @@ DROPPED = ("alive", "footstep", "velocity_cost", "effort_cost")
 REWARD = [*ws.WALK[1:], *[f"~env.reward.terms.{t}" for t in DROPPED],
           "+env.reward.terms.stand_alive=1.0", "+env.reward.terms.imitation_pos=0.6",
           "+env.reward.terms.imitation_vel=0.6", "+env.reward.terms.upright_progress=100.0",
-          "+env.observe_phase=true", "+eval_env.reference_init=0.0"]
+          "+env.observe_phase=true"]
+EVAL_START = {"standing": 0.0, "midgait": 1.0}  # eval_env.reference_init
 
 
-def overrides(reference_init: float, extra: list[str], env: str = "walk") -> list[str]:
-    return [*ws.COMMON, *ws.SAC_VEC, f"env={env}", *REWARD, *ws.LADDER_HP,
+def overrides(reference_init: float, extra: list[str], env: str = "walk",
+              eval_start: str = "standing") -> list[str]:
+    return [*ws.COMMON, *ws.SAC_VEC, f"env={env}", *REWARD,
+            f"+eval_env.reference_init={EVAL_START[eval_start]}", *ws.LADDER_HP,
             "algo.target_entropy=box", f"+env.reference_init={reference_init}", *extra]
 
 
@@ -89,9 +95,11 @@ def main() -> None:
     parser.add_argument("--name", default="walk_imitation")
     parser.add_argument("--env", default="walk", choices=["walk", "walk_planar"],
                         help="walk_planar: the sagittal-plane twin (no sideways fall)")
+    parser.add_argument("--eval-start", default="standing", choices=sorted(EVAL_START),
+                        help="where evaluations (and the best.pt they select) start")
     args = parser.parse_args()
     run_dir = (ROOT / "runs" / args.name / f"seed{args.seed}").resolve()
-    over = overrides(args.reference_init, args.override, args.env)
+    over = overrides(args.reference_init, args.override, args.env, args.eval_start)
     ev = run_dir / "eval.csv"
     if not (ev.is_file() and pd.read_csv(ev).frames.max() >= args.frames):
         cmd = [sys.executable, "-m", "loco.train", *over, f"seed={args.seed}",
@@ -114,10 +122,12 @@ def main() -> None:
              f"benchmarks/walk_imitation.py --frames {args.frames} --seed {args.seed} "
              f"--reference-init {args.reference_init:g}"
              + (f" --env {args.env}" if args.env != "walk" else "")
+             + (f" --eval-start {args.eval_start}" if args.eval_start != "standing" else "")
              + "".join(f" --override {o}" for o in args.override)
              + f" --name {args.name}`; overrides: `{' '.join(over)}`.", "",
              f"Frames {int(m.frames.iloc[-1])}, wall {m.wall_time.iloc[-1]:.0f} s. Eval length "
-             "(steps of 0.01 s, from standing) every 10k frames: "
+             f"(steps of 0.01 s, from {args.eval_start.replace('midgait', 'mid-gait starts')}) "
+             "every 10k frames: "
              + ", ".join(f"{x:.0f}" for x in ev.eval_length) + ".", "",
              "Training episodes (first and last quarter), per-episode sums of the terms:", "",
              "| quarter | length | " + " | ".join(c[5:] for c in cols) + " |",

@@ -309,6 +309,22 @@ def test_pretrained_run_with_other_terms_matches_heads(tmp_path):
         loss.load_state_dict(first.modules["loss"].state_dict())
 
 
+def test_pretrained_names_a_run_folder_or_a_checkpoint_file(tmp_path):
+    """`algo.pretrained` takes a run folder (last.pt), a snapshot file, or the snapshot's
+    path without .pt; anything else is an error that says what to give."""
+    from loco.algos.sac_vec import pretrained_file
+
+    ckpts = tmp_path / "run" / "checkpoints"
+    ckpts.mkdir(parents=True)
+    (ckpts / "last.pt").write_bytes(b"")
+    (ckpts / "frames_000340000.pt").write_bytes(b"")
+    assert pretrained_file(str(tmp_path / "run")) == ckpts / "last.pt"
+    assert pretrained_file(str(ckpts / "frames_000340000.pt")) == ckpts / "frames_000340000.pt"
+    assert pretrained_file(str(ckpts / "frames_000340000")) == ckpts / "frames_000340000.pt"
+    with pytest.raises(FileNotFoundError, match="neither a run folder"):
+        pretrained_file(str(ckpts / "frames_000350000"))
+
+
 def test_open_loop_prior_sets_the_gaussian_actors_action_and_std():
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 

@@ -28,7 +28,8 @@ algo:
   init_excitation: null    # open-loop prior, not in paper 000: the actor starts emitting this
                            # excitation (a list, or the JSON of benchmarks/stand_open_loop.py)
   init_std: null           # with it: the initial pre-squash std (null: the network's, ~1)
-  pretrained: null          # run dir: start from its actor/critic, heads matched by term name
+  pretrained: null          # run dir (its last.pt) or a checkpoint file: start from its
+                            #   actor/critic, heads matched by term name
   # max_std: a number bounds the pre-squash std (not in paper 000; see loco/models/heads.py)
   actor: {hidden: 256, depth: 4, activation: elu, layer_norm: true, residual: true,
           max_std: null}

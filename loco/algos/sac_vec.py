@@ -86,9 +86,23 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACL
     )
 
 
+def pretrained_file(source: str) -> Path:
+    """The checkpoint `algo.pretrained` names: a run folder (its `checkpoints/last.pt`), a
+    checkpoint file, or `<run dir>/checkpoints/<name>` without `.pt` (e.g. a snapshot
+    `frames_000340000` kept by `checkpoint.snapshots=true`)."""
+    path = Path(source)
+    for candidate in (path / "checkpoints" / "last.pt", path, path.with_suffix(".pt")):
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"algo.pretrained={source}: neither a run folder with "
+                            "checkpoints/last.pt nor a checkpoint file; give a run folder or "
+                            "the path of a .pt file in its checkpoints/")
+
+
 def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss) -> None:
-    """Start from another run's actor and critic, critic heads matched by term name."""
-    payload = load_file(Path(run_dir) / "checkpoints" / "last.pt")
+    """Start from another run's actor and critic (its last checkpoint or a named one),
+    critic heads matched by term name."""
+    payload = load_file(pretrained_file(run_dir))
     theirs = payload["config"].get("algo", {}).get("actor", {}).get("max_std")
     ours = getattr(modules["actor"], "max_std", None)
     if theirs != ours:
