@@ -52,7 +52,9 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10) -> list[str]:
     snaps = sorted((run_dir / "checkpoints").glob("frames_*.pt"))
     if not snaps:
         return []
-    starts = (("standing", 1, None), ("midgait", episodes, {"reference_init": 1.0}))
+    # explicit starts: the rollouts use the eval env, which `--eval-start midgait` changes
+    starts = (("standing", 1, {"reference_init": 0.0}),
+              ("midgait", episodes, {"reference_init": 1.0}))
     rows = []
     for f in snaps:
         row = {"frames": int(f.stem.split("_")[1])}
@@ -114,7 +116,8 @@ def main() -> None:
     done = m.dropna(subset=["episode_length"])
     q = max(1, len(done) // 4)
     cols = [c for c in done.columns if c.startswith("term_")]
-    rolls = {"standing start": load_rollout(record_rollout(run_dir, name="standing"))}
+    rolls = {"standing start": load_rollout(record_rollout(
+        run_dir, name="standing", env_overrides={"reference_init": 0.0}))}
     rolls["mid-gait start"] = load_rollout(record_rollout(
         run_dir, name="midgait", env_overrides={"reference_init": 1.0}))
     lines = [f"# sac_vec + imitation of the gait cycle on Walk ({args.name})", "",
