@@ -6,12 +6,14 @@ The curriculum runs (`walk_curriculum_v2*.md`) stand but do not step forward; th
 whether a reference to follow, instead of a goal alone, gets the body through a gait cycle.
 Evaluations (and so `best.pt`) start standing (`+eval_env.reference_init=0.0`), or mid-gait
 with `--eval-start midgait` (model selection for a policy that walks once in the cycle but
-not yet from standing); the results file also has the pelvis path of a deterministic
+not yet from standing), or with `--eval-start rest` from the reference pose at a random
+phase at rest (`env.reference_init_vel_scale=0`, gait initiation from a staggered or
+one-legged stance); the results file also has the pelvis path of a deterministic
 episode from standing and from a mid-gait start.
 
     python benchmarks/walk_imitation.py [--frames 200000] [--seed 0] [--reference-init 0.8]
         [--override KEY=VALUE ...] [--name walk_imitation] [--env walk|walk_planar]
-        [--eval-start standing|midgait]
+        [--eval-start standing|midgait|rest]
 """
 
 from __future__ import annotations
@@ -32,20 +34,30 @@ REWARD = [*ws.WALK[1:], *[f"~env.reward.terms.{t}" for t in DROPPED],
           "+env.reward.terms.stand_alive=1.0", "+env.reward.terms.imitation_pos=0.6",
           "+env.reward.terms.imitation_vel=0.6", "+env.reward.terms.upright_progress=100.0",
           "+env.observe_phase=true"]
-EVAL_START = {"standing": 0.0, "midgait": 1.0}  # eval_env.reference_init
+# eval_env overrides per --eval-start; "rest": the reference pose at a random phase, at rest
+EVAL_START = {"standing": ["+eval_env.reference_init=0.0"],
+              "midgait": ["+eval_env.reference_init=1.0"],
+              "rest": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_vel_scale=0.0"]}
+START_WORDS = {"standing": "standing", "midgait": "mid-gait starts",
+               "rest": "the reference pose at rest"}
+# rollout env overrides per start (explicit: the rollouts use the eval env)
+STARTS = {"standing": {"reference_init": 0.0},
+          "midgait": {"reference_init": 1.0, "reference_init_vel_scale": 1.0},
+          "rest": {"reference_init": 1.0, "reference_init_vel_scale": 0.0}}
 
 
 def overrides(reference_init: float, extra: list[str], env: str = "walk",
               eval_start: str = "standing") -> list[str]:
     return [*ws.COMMON, *ws.SAC_VEC, f"env={env}", *REWARD,
-            f"+eval_env.reference_init={EVAL_START[eval_start]}", *ws.LADDER_HP,
+            *EVAL_START[eval_start], *ws.LADDER_HP,
             "algo.target_entropy=box", f"+env.reference_init={reference_init}", *extra]
 
 
-def snapshot_curve(run_dir, name: str, episodes: int = 10) -> list[str]:
+def snapshot_curve(run_dir, name: str, episodes: int = 10, rest: bool = False) -> list[str]:
     """Markdown lines and `<name>_snapshots.csv`: for each `checkpoint.snapshots` file, one
     deterministic episode from standing and `episodes` from random mid-gait starts (mean
-    duration and forward distance); [] without snapshots. Recorded rollouts are reused."""
+    duration and forward distance), and with `rest` `episodes` from the reference pose at
+    rest; [] without snapshots. Recorded rollouts are reused."""
     from loco.analysis import gait
     from loco.analysis.rollout import load_rollout, record_rollout, rollout_path
 
@@ -53,8 +65,9 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10) -> list[str]:
     if not snaps:
         return []
     # explicit starts: the rollouts use the eval env, which `--eval-start midgait` changes
-    starts = (("standing", 1, {"reference_init": 0.0}),
-              ("midgait", episodes, {"reference_init": 1.0}))
+    starts = [("standing", 1, STARTS["standing"]), ("midgait", episodes, STARTS["midgait"])]
+    if rest:
+        starts.append(("rest", episodes, STARTS["rest"]))
     rows = []
     for f in snaps:
         row = {"frames": int(f.stem.split("_")[1])}
@@ -79,11 +92,14 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10) -> list[str]:
              ">= 0.2 s in the air, `loco.analysis.gait.foot_steps`; stepped m: forward distance "
              "at the last one, without the final fall):", "",
              "| frames | standing s | standing forward m | mid-gait s | mid-gait forward m "
-             "| mid-gait best m | mid-gait steps | mid-gait stepped m |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| mid-gait best m | mid-gait steps | mid-gait stepped m |"
+             + (" at-rest s | at-rest forward m | at-rest best m |" if rest else ""),
+             "|---|---|---|---|---|---|---|---|" + ("---|---|---|" if rest else "")]
     lines += [f"| {r.frames} | {r.standing_s:.2f} | {r.standing_forward_m:.2f} | "
               f"{r.midgait_s:.2f} | {r.midgait_forward_m:.2f} | {r.midgait_forward_max_m:.2f} | "
               f"{r.midgait_foot_steps:.1f} | {r.midgait_stepped_m:.2f} |"
+              + (f" {r.rest_s:.2f} | {r.rest_forward_m:.2f} | {r.rest_forward_max_m:.2f} |"
+                 if rest else "")
               for r in df.itertuples()]
     return lines
 
@@ -116,10 +132,10 @@ def main() -> None:
     done = m.dropna(subset=["episode_length"])
     q = max(1, len(done) // 4)
     cols = [c for c in done.columns if c.startswith("term_")]
-    rolls = {"standing start": load_rollout(record_rollout(
-        run_dir, name="standing", env_overrides={"reference_init": 0.0}))}
-    rolls["mid-gait start"] = load_rollout(record_rollout(
-        run_dir, name="midgait", env_overrides={"reference_init": 1.0}))
+    rest = args.eval_start == "rest"
+    rolls = {f"{label.replace('midgait', 'mid-gait').replace('rest', 'at-rest')} start":
+             load_rollout(record_rollout(run_dir, name=label, env_overrides=STARTS[label]))
+             for label in ("standing", "midgait", *(["rest"] if rest else []))}
     lines = [f"# sac_vec + imitation of the gait cycle on Walk ({args.name})", "",
              f"Machine: {platform.machine()}, 2 shared cores, one thread. Command: `python "
              f"benchmarks/walk_imitation.py --frames {args.frames} --seed {args.seed} "
@@ -129,7 +145,7 @@ def main() -> None:
              + "".join(f" --override {o}" for o in args.override)
              + f" --name {args.name}`; overrides: `{' '.join(over)}`.", "",
              f"Frames {int(m.frames.iloc[-1])}, wall {m.wall_time.iloc[-1]:.0f} s. Eval length "
-             f"(steps of 0.01 s, from {args.eval_start.replace('midgait', 'mid-gait starts')}) "
+             f"(steps of 0.01 s, from {START_WORDS[args.eval_start]}) "
              "every 10k frames: "
              + ", ".join(f"{x:.0f}" for x in ev.eval_length) + ".", "",
              "Training episodes (first and last quarter), per-episode sums of the terms:", "",
@@ -140,7 +156,7 @@ def main() -> None:
                      + " | ".join(f"{part[c].mean():.2f}" for c in cols) + " |")
     lines += ["", "Deterministic episodes of the best checkpoint (best.pt, the best "
               "evaluation):", "", *path_section(rolls, args.name, "start"),
-              *snapshot_curve(run_dir, args.name)]
+              *snapshot_curve(run_dir, args.name, rest=rest)]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

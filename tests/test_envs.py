@@ -345,6 +345,33 @@ def test_mid_gait_start_plants_the_stance_foot():
             assert max(speeds) > 0.1  # the stance foot slides
 
 
+def test_reference_init_vel_scale_starts_at_rest_or_slower():
+    """reference_init_vel_scale scales a mid-gait start's velocities: 0 is the reference
+    pose at rest (every qvel 0), 0.5 half the joint velocities of the same start, and a
+    range draws a scale per start; a negative or reversed range is an error."""
+    v = {}
+    for s in (1.0, 0.5, 0.0):
+        env = make_loco_env(env_cfg("walk", 5, reference_init=1.0,
+                                    reference_init_vel_scale=s), seed=4)
+        env.reset()
+        v[s] = env.sim.buf["qvel"].copy()
+        rs = env.task.ref_start
+    np.testing.assert_allclose(v[0.0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(v[0.5][:, rs.v_adr], 0.5 * v[1.0][:, rs.v_adr], atol=1e-12)
+    assert np.abs(v[1.0][:, rs.v_adr]).max() > 0.5
+    env = make_loco_env(env_cfg("walk", 20, reference_init=1.0,
+                                reference_init_vel_scale=[0.0, 1.0]), seed=4)
+    env.reset()
+    pos, vel = (np.asarray(a) for a in env.task.ref_start.gait.at_phase(env.task.start_phase))
+    ratio = (env.sim.buf["qvel"][:, rs.v_adr] * vel[:, rs.cols]).sum(1) / (
+        vel[:, rs.cols] ** 2).sum(1)
+    assert 0.0 <= ratio.min() < 0.3 and 0.7 < ratio.max() <= 1.0
+    for bad in (-0.1, [0.8, 0.2]):
+        with pytest.raises(ValueError, match="reference_init_vel_scale"):
+            make_loco_env(env_cfg("walk", 1, reference_init=1.0,
+                                  reference_init_vel_scale=bad), seed=0)
+
+
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
     """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
     first step scores near the maximum of 6), a standing start is not."""

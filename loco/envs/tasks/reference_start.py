@@ -8,7 +8,10 @@ lowest) stands still: the reference's joint velocities then carry the pelvis for
 speed this body's legs give them. ``reference_init_plant: false`` instead moves the pelvis
 forward at ``reference_init_speed`` (m/s, 1.2), which leaves the stance foot sliding
 (up to 0.7 m/s sideways, 0.4 m/s forward on this reference; the behaviour before
-2026-12-17). Used by the
+2026-12-17). ``reference_init_vel_scale`` (a number, or [lo, hi] drawn per start; default 1)
+scales the start's joint velocities and pelvis speed: 0 starts the body at rest in the
+reference pose (a staggered stance at double support), for a curriculum from mid-gait
+starts down to gait initiation. Used by the
 AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
 (mid-gait starts for paper 000's agent; not in that paper).
 """
@@ -57,6 +60,16 @@ def load_gait(cfg: Mapping[str, Any]):
     return ref
 
 
+def _scale_range(value: Any) -> tuple[float, float]:
+    """``reference_init_vel_scale`` as (lo, hi): a number s is [s, s]."""
+    lo, hi = (value, value) if np.isscalar(value) else tuple(value)
+    lo, hi = float(lo), float(hi)
+    if not 0.0 <= lo <= hi:
+        raise ValueError(f"env.reference_init_vel_scale={value}: a number >= 0 or [lo, hi] "
+                         "with 0 <= lo <= hi (1: the reference's velocities, 0: at rest)")
+    return lo, hi
+
+
 class ReferenceStart:
     """Puts reset worlds mid-gait (see module docs); ``prob`` 0 leaves every reset as is."""
 
@@ -70,6 +83,7 @@ class ReferenceStart:
         self.gait = gait if gait is not None else load_gait(cfg)
         self.speed = float(cfg.get("reference_init_speed", 1.2))
         self.plant = bool(cfg.get("reference_init_plant", True))
+        self.vel_scale = _scale_range(cfg.get("reference_init_vel_scale", 1.0))
         self.model, self.l2m = model, l2m
         self.feet = np.array([model.geom(g).id for gs in body.feet.values() for g in gs], int)
         slides = [j for j in body.root_joints
@@ -107,11 +121,13 @@ class ReferenceStart:
             return rows, phase
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
         ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
+        lo, hi = self.vel_scale
+        scale = rng.uniform(lo, hi, len(rows)) if hi > lo else np.full(len(rows), lo)
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])
             qpos[i, self.q_adr] = pos[r, self.cols]
-            qvel[i, self.v_adr] = vel[r, self.cols]
-            qvel[i, vx] = self.speed
+            qvel[i, self.v_adr] = scale[r] * vel[r, self.cols]
+            qvel[i, vx] = scale[r] * self.speed
             qpos[i, ty] += clearance - self._lowest(qpos[i])
             if self.plant:
                 qvel[i, self.slide_v] -= self.foot_velocity(qpos[i], qvel[i])
