@@ -8,12 +8,13 @@ Evaluations (and so `best.pt`) start standing (`+eval_env.reference_init=0.0`), 
 with `--eval-start midgait` (model selection for a policy that walks once in the cycle but
 not yet from standing), or with `--eval-start rest` from the reference pose at a random
 phase at rest (`env.reference_init_vel_scale=0`, gait initiation from a staggered or
-one-legged stance); the results file also has the pelvis path of a deterministic
-episode from standing and from a mid-gait start.
+one-legged stance), or with `--eval-start standphase` from the standing keyframe with the
+imitation clock at a random phase (`env.reference_init_blend=0`); the results file also
+has the pelvis path of a deterministic episode from standing and from a mid-gait start.
 
     python benchmarks/walk_imitation.py [--frames 200000] [--seed 0] [--reference-init 0.8]
         [--override KEY=VALUE ...] [--name walk_imitation] [--env walk|walk_planar]
-        [--eval-start standing|midgait|rest]
+        [--eval-start standing|midgait|rest|standphase]
 """
 
 from __future__ import annotations
@@ -34,16 +35,22 @@ REWARD = [*ws.WALK[1:], *[f"~env.reward.terms.{t}" for t in DROPPED],
           "+env.reward.terms.stand_alive=1.0", "+env.reward.terms.imitation_pos=0.6",
           "+env.reward.terms.imitation_vel=0.6", "+env.reward.terms.upright_progress=100.0",
           "+env.observe_phase=true"]
-# eval_env overrides per --eval-start; "rest": the reference pose at a random phase, at rest
+# eval_env overrides per --eval-start (module docs)
 EVAL_START = {"standing": ["+eval_env.reference_init=0.0"],
               "midgait": ["+eval_env.reference_init=1.0"],
-              "rest": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_vel_scale=0.0"]}
+              "rest": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_vel_scale=0.0"],
+              "standphase": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_blend=0.0"]}
 START_WORDS = {"standing": "standing", "midgait": "mid-gait starts",
-               "rest": "the reference pose at rest"}
+               "rest": "the reference pose at rest",
+               "standphase": "standing, the imitation clock at a random phase"}
 # rollout env overrides per start (explicit: the rollouts use the eval env)
 STARTS = {"standing": {"reference_init": 0.0},
-          "midgait": {"reference_init": 1.0, "reference_init_vel_scale": 1.0},
-          "rest": {"reference_init": 1.0, "reference_init_vel_scale": 0.0}}
+          "midgait": {"reference_init": 1.0, "reference_init_vel_scale": 1.0,
+                      "reference_init_blend": 1.0},
+          "rest": {"reference_init": 1.0, "reference_init_vel_scale": 0.0,
+                   "reference_init_blend": 1.0},
+          "standphase": {"reference_init": 1.0, "reference_init_blend": 0.0}}
+EXTRA = ("rest", "standphase")  # eval starts that get their own rollouts and columns
 
 
 def overrides(reference_init: float, extra: list[str], env: str = "walk",
@@ -53,11 +60,11 @@ def overrides(reference_init: float, extra: list[str], env: str = "walk",
             "algo.target_entropy=box", f"+env.reference_init={reference_init}", *extra]
 
 
-def snapshot_curve(run_dir, name: str, episodes: int = 10, rest: bool = False) -> list[str]:
+def snapshot_curve(run_dir, name: str, episodes: int = 10, extra: str | None = None) -> list[str]:
     """Markdown lines and `<name>_snapshots.csv`: for each `checkpoint.snapshots` file, one
     deterministic episode from standing and `episodes` from random mid-gait starts (mean
-    duration and forward distance), and with `rest` `episodes` from the reference pose at
-    rest; [] without snapshots. Recorded rollouts are reused."""
+    duration and forward distance), and `episodes` from the `extra` start (an `EXTRA` key)
+    if given; [] without snapshots. Recorded rollouts are reused."""
     from loco.analysis import gait
     from loco.analysis.rollout import load_rollout, record_rollout, rollout_path
 
@@ -66,8 +73,8 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10, rest: bool = False) -
         return []
     # explicit starts: the rollouts use the eval env, which `--eval-start midgait` changes
     starts = [("standing", 1, STARTS["standing"]), ("midgait", episodes, STARTS["midgait"])]
-    if rest:
-        starts.append(("rest", episodes, STARTS["rest"]))
+    if extra:
+        starts.append(("extra", episodes, STARTS[extra]))
     rows = []
     for f in snaps:
         row = {"frames": int(f.stem.split("_")[1])}
@@ -93,13 +100,13 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10, rest: bool = False) -
              "at the last one, without the final fall):", "",
              "| frames | standing s | standing forward m | mid-gait s | mid-gait forward m "
              "| mid-gait best m | mid-gait steps | mid-gait stepped m |"
-             + (" at-rest s | at-rest forward m | at-rest best m |" if rest else ""),
-             "|---|---|---|---|---|---|---|---|" + ("---|---|---|" if rest else "")]
+             + (f" {extra} s | {extra} forward m | {extra} best m |" if extra else ""),
+             "|---|---|---|---|---|---|---|---|" + ("---|---|---|" if extra else "")]
     lines += [f"| {r.frames} | {r.standing_s:.2f} | {r.standing_forward_m:.2f} | "
               f"{r.midgait_s:.2f} | {r.midgait_forward_m:.2f} | {r.midgait_forward_max_m:.2f} | "
               f"{r.midgait_foot_steps:.1f} | {r.midgait_stepped_m:.2f} |"
-              + (f" {r.rest_s:.2f} | {r.rest_forward_m:.2f} | {r.rest_forward_max_m:.2f} |"
-                 if rest else "")
+              + (f" {r.extra_s:.2f} | {r.extra_forward_m:.2f} | {r.extra_forward_max_m:.2f} |"
+                 if extra else "")
               for r in df.itertuples()]
     return lines
 
@@ -132,10 +139,10 @@ def main() -> None:
     done = m.dropna(subset=["episode_length"])
     q = max(1, len(done) // 4)
     cols = [c for c in done.columns if c.startswith("term_")]
-    rest = args.eval_start == "rest"
-    rolls = {f"{label.replace('midgait', 'mid-gait').replace('rest', 'at-rest')} start":
+    extra = args.eval_start if args.eval_start in EXTRA else None
+    rolls = {f"{label.replace('midgait', 'mid-gait')} start":
              load_rollout(record_rollout(run_dir, name=label, env_overrides=STARTS[label]))
-             for label in ("standing", "midgait", *(["rest"] if rest else []))}
+             for label in ("standing", "midgait", *([extra] if extra else []))}
     lines = [f"# sac_vec + imitation of the gait cycle on Walk ({args.name})", "",
              f"Machine: {platform.machine()}, 2 shared cores, one thread. Command: `python "
              f"benchmarks/walk_imitation.py --frames {args.frames} --seed {args.seed} "
@@ -156,7 +163,7 @@ def main() -> None:
                      + " | ".join(f"{part[c].mean():.2f}" for c in cols) + " |")
     lines += ["", "Deterministic episodes of the best checkpoint (best.pt, the best "
               "evaluation):", "", *path_section(rolls, args.name, "start"),
-              *snapshot_curve(run_dir, args.name, rest=rest)]
+              *snapshot_curve(run_dir, args.name, extra=extra)]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

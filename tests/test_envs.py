@@ -372,6 +372,33 @@ def test_reference_init_vel_scale_starts_at_rest_or_slower():
                                   reference_init_vel_scale=bad), seed=0)
 
 
+def test_reference_init_blend_goes_from_the_standing_pose_to_the_reference():
+    """reference_init_blend b puts the joints b of the way from the standing keyframe to
+    the reference pose with b times its velocities: 0 is the standing start (the clock at
+    the drawn phase), 0.5 halfway; the feet stay on the ground (clearance kept)."""
+    q, v, phases = {}, {}, {}
+    for b in (1.0, 0.5, 0.0):
+        env = make_loco_env(env_cfg("walk", 4, reference_init=1.0, observe_phase=True,
+                                    reference_init_blend=b,
+                                    reward={"terms": {"imitation_pos": 1.0}}), seed=6)
+        env.reset()
+        q[b], v[b] = env.sim.buf["qpos"].copy(), env.sim.buf["qvel"].copy()
+        phases[b] = env.task.tracker.phase_at(np.zeros(4))
+        rs = env.task.ref_start
+    stand = make_loco_env(env_cfg("walk", 4), seed=6)
+    stand.reset()
+    q_stand = stand.sim.buf["qpos"]
+    np.testing.assert_allclose(q[0.0], q_stand, atol=1e-9)  # the keyframe, at rest
+    np.testing.assert_allclose(v[0.0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(phases[0.0], phases[1.0])  # the clock starts at the phase
+    assert not np.allclose(phases[1.0], phases[1.0][0])
+    a = rs.q_adr
+    np.testing.assert_allclose(q[0.5][:, a], 0.5 * (q[1.0][:, a] + q_stand[:, a]), atol=1e-9)
+    np.testing.assert_allclose(v[0.5][:, rs.v_adr], 0.5 * v[1.0][:, rs.v_adr], atol=1e-9)
+    with pytest.raises(ValueError, match="reference_init_blend"):
+        make_loco_env(env_cfg("walk", 1, reference_init=1.0, reference_init_blend=1.5), seed=0)
+
+
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
     """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
     first step scores near the maximum of 6), a standing start is not."""

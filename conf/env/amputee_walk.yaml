@@ -22,6 +22,8 @@ reference_init_plant: true  # move the pelvis so the stance foot stands still (f
                             #   reference_init_speed, the stance foot sliding; before 2026-12-17)
 reference_init_vel_scale: 1.0  # scale of such a start's velocities (or [lo, hi] drawn per start;
                             #   0: the reference pose at rest)
+reference_init_blend: 1.0   # fraction of the way from the standing pose to the reference pose
+                            #   (or [lo, hi]); velocities scale with it (0: standing)
 observe_phase: false        # true: add a `phase` group (sin, cos of the gait phase); not in
                             # paper 002's Table 3.1, needed by algo.bc_pretrain
 gait_reference: null        # path for loco.data.reference.load_gait_reference (null: its default)

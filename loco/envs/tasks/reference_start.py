@@ -11,7 +11,10 @@ forward at ``reference_init_speed`` (m/s, 1.2), which leaves the stance foot sli
 2026-12-17). ``reference_init_vel_scale`` (a number, or [lo, hi] drawn per start; default 1)
 scales the start's joint velocities and pelvis speed: 0 starts the body at rest in the
 reference pose (a staggered stance at double support), for a curriculum from mid-gait
-starts down to gait initiation. Used by the
+starts down to gait initiation. ``reference_init_blend`` (likewise; default 1) is the
+fraction of the way from the standing keyframe's joint angles to the reference pose, the
+velocities scaled with it: 0 is a standing start whose imitation clock begins at the drawn
+phase. Used by the
 AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
 (mid-gait starts for paper 000's agent; not in that paper).
 """
@@ -60,14 +63,20 @@ def load_gait(cfg: Mapping[str, Any]):
     return ref
 
 
-def _scale_range(value: Any) -> tuple[float, float]:
-    """``reference_init_vel_scale`` as (lo, hi): a number s is [s, s]."""
+def _scale_range(value: Any, key: str) -> tuple[float, float]:
+    """A scale setting (``reference_init_vel_scale``, ``_blend``) as (lo, hi): s is [s, s]."""
     lo, hi = (value, value) if np.isscalar(value) else tuple(value)
     lo, hi = float(lo), float(hi)
     if not 0.0 <= lo <= hi:
-        raise ValueError(f"env.reference_init_vel_scale={value}: a number >= 0 or [lo, hi] "
-                         "with 0 <= lo <= hi (1: the reference's velocities, 0: at rest)")
+        raise ValueError(f"env.{key}={value}: a number >= 0 or [lo, hi] with 0 <= lo <= hi "
+                         "(1: the reference's, 0: at rest / the standing pose)")
     return lo, hi
+
+
+def _draw(rng: np.random.Generator, bounds: tuple[float, float], n: int) -> np.ndarray:
+    """n draws from [lo, hi]; none from the generator when lo == hi (the default's stream)."""
+    lo, hi = bounds
+    return rng.uniform(lo, hi, n) if hi > lo else np.full(n, lo)
 
 
 class ReferenceStart:
@@ -83,7 +92,12 @@ class ReferenceStart:
         self.gait = gait if gait is not None else load_gait(cfg)
         self.speed = float(cfg.get("reference_init_speed", 1.2))
         self.plant = bool(cfg.get("reference_init_plant", True))
-        self.vel_scale = _scale_range(cfg.get("reference_init_vel_scale", 1.0))
+        self.vel_scale = _scale_range(cfg.get("reference_init_vel_scale", 1.0),
+                                      "reference_init_vel_scale")
+        self.blend = _scale_range(cfg.get("reference_init_blend", 1.0), "reference_init_blend")
+        if self.blend[1] > 1.0:
+            raise ValueError(f"env.reference_init_blend={self.blend}: fractions in [0, 1] "
+                             "(0: the standing keyframe's pose, 1: the reference pose)")
         self.model, self.l2m = model, l2m
         self.feet = np.array([model.geom(g).id for gs in body.feet.values() for g in gs], int)
         slides = [j for j in body.root_joints
@@ -121,11 +135,12 @@ class ReferenceStart:
             return rows, phase
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
         ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
-        lo, hi = self.vel_scale
-        scale = rng.uniform(lo, hi, len(rows)) if hi > lo else np.full(len(rows), lo)
+        blend = _draw(rng, self.blend, len(rows))
+        scale = blend * _draw(rng, self.vel_scale, len(rows))
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])
-            qpos[i, self.q_adr] = pos[r, self.cols]
+            qpos[i, self.q_adr] = (pos[r, self.cols] if blend[r] == 1.0 else qpos[i, self.q_adr]
+                                   + blend[r] * (pos[r, self.cols] - qpos[i, self.q_adr]))
             qvel[i, self.v_adr] = scale[r] * vel[r, self.cols]
             qvel[i, vx] = scale[r] * self.speed
             qpos[i, ty] += clearance - self._lowest(qpos[i])
