@@ -399,6 +399,32 @@ def test_reference_init_blend_goes_from_the_standing_pose_to_the_reference():
         make_loco_env(env_cfg("walk", 1, reference_init=1.0, reference_init_blend=1.5), seed=0)
 
 
+def test_assist_adds_joint_springs_and_dampers_to_the_model():
+    """env.assist (loco.envs.assist): scale * stiffness pulls the named joint back (passive
+    force -k q), scale * damping resists its velocity; the lateral config loads through
+    Hydra's `+env/assist=lateral`; an unknown joint or key, or a negative scale, is an error."""
+    import mujoco
+
+    assist = {"scale": 0.5, "stiffness": {"pelvis_list": 2000.0, "pelvis_tz": 100.0},
+              "damping": {"pelvis_list": 40.0}}
+    env = make_loco_env(env_cfg("walk", 1, assist=assist), seed=0)
+    m = env.task.model
+    d = mujoco.MjData(m)
+    j, t = m.joint("pelvis_list"), m.joint("pelvis_tz")
+    d.qpos[j.qposadr[0]], d.qvel[j.dofadr[0]], d.qpos[t.qposadr[0]] = 0.1, 2.0, -0.3
+    mujoco.mj_forward(m, d)
+    assert d.qfrc_passive[j.dofadr[0]] == pytest.approx(-1000.0 * 0.1 - 20.0 * 2.0)
+    assert d.qfrc_passive[t.dofadr[0]] == pytest.approx(50.0 * 0.3)
+    plain = make_loco_env(env_cfg("walk", 1), seed=0).task.model
+    assert plain.jnt_stiffness.max() == 0.0  # the assist did not leak into other envs
+    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral")
+    assert cfg.env.assist.stiffness.pelvis_list > 0 and cfg.env.assist.scale == 1.0
+    for bad, match in (({"stiffness": {"nope": 1.0}}, "no joint 'nope'"),
+                       ({"stifness": {}}, "unknown keys"), ({"scale": -1.0}, "scale")):
+        with pytest.raises((KeyError, ValueError), match=match):
+            make_loco_env(env_cfg("walk", 1, assist=bad), seed=0)
+
+
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
     """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
     first step scores near the maximum of 6), a standing start is not."""

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 import yaml
 
+from loco.envs.assist import apply_assist
 from loco.envs.body import BodySpec, load_body
 from loco.envs.sim import BatchSim
 from loco.paths import assets_dir
@@ -29,7 +30,8 @@ GroupFn = Callable[[SimpleNamespace], np.ndarray]
 def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
     """Body named by ``cfg.body`` (a YAML in assets/models/bodies/ or a path) on ``cfg.terrain``.
 
-    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model.
+    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model;
+    ``cfg.assist`` adds training springs and dampers (`loco.envs.assist`).
     """
     models = assets_dir() / "models"
     name = str(cfg.get("body", "gait14dof22musc"))
@@ -46,7 +48,9 @@ def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
         if terrain not in scenes:
             raise KeyError(f"body {name} has no {terrain!r} scene; choose from {list(scenes)}")
         mjcf = models / scenes[terrain]
-    return load_body(mjcf, raw)
+    body = load_body(mjcf, raw)
+    apply_assist(body.model, cfg.get("assist"))
+    return body
 
 
 class Task:

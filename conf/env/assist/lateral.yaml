@@ -1,0 +1,17 @@
+# Training assist (loco/envs/assist.py): springs and dampers that hold the 3D body nearly
+# planar (pelvis sideways / yaw, hip adduction), for a gait learnt on the planar twin; lower
+# `scale` to 0 over a list of runs (benchmarks/walk_assist_stages.py). Not in paper 000.
+# With scale 1 the planar walker walks 10 s from 8 of 10 mid-gait starts; at 0.3 it falls.
+scale: 1.0
+stiffness:            # N/m (pelvis_tz), N m/rad (the rest)
+  pelvis_tz: 5000.0
+  pelvis_list: 2000.0
+  pelvis_rotation: 2000.0
+  hip_adduction_r: 500.0
+  hip_adduction_l: 500.0
+damping:              # N s/m, N m s/rad
+  pelvis_tz: 500.0
+  pelvis_list: 200.0
+  pelvis_rotation: 200.0
+  hip_adduction_r: 20.0
+  hip_adduction_l: 20.0
