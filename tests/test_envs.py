@@ -425,6 +425,36 @@ def test_assist_adds_joint_springs_and_dampers_to_the_model():
             make_loco_env(env_cfg("walk", 1, assist=bad), seed=0)
 
 
+def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
+    """env.assist.adapt: each `window` finished episodes averaging `target_steps` or more
+    lower the scale by `step` (the model's springs follow), shorter ones leave it; resets
+    of worlds that have not stepped count nothing; it stops at 0."""
+    assist = {"scale": 0.5, "stiffness": {"pelvis_list": 1000.0}, "damping": {"pelvis_list": 10.0},
+              "adapt": {"target_steps": 4, "step": 0.2, "window": 2}}
+    env = make_loco_env(env_cfg("walk", 2, assist=assist), seed=0)
+    task = env.task
+    j = task.model.joint("pelvis_list")
+    a = task.assist
+    assert task.model.jnt_stiffness[j.id] == pytest.approx(500.0)
+    a.episodes_ended(np.array([3, 4]))  # mean 3.5 < 4
+    assert a.scale == pytest.approx(0.5)
+    a.episodes_ended(np.array([4]))  # 4 + 4 with the next one
+    a.episodes_ended(np.array([4]))
+    assert a.scale == pytest.approx(0.3)
+    assert task.model.jnt_stiffness[j.id] == pytest.approx(300.0)
+    assert task.model.dof_damping[j.dofadr[0]] == pytest.approx(3.0)
+    env.reset()  # no world has stepped: nothing counted
+    assert a.scale == pytest.approx(0.3) and a.lengths == []
+    task.t[:] = 6
+    env.reset()  # both worlds end 6-step episodes: one window
+    assert a.scale == pytest.approx(0.1)
+    task.t[:] = 6
+    env.reset()
+    assert a.scale == 0.0 and task.model.jnt_stiffness[j.id] == 0.0
+    with pytest.raises(KeyError, match="adapt has unknown keys"):
+        make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target": 3}}), seed=0)
+
+
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
     """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
     first step scores near the maximum of 6), a standing start is not."""

@@ -7,29 +7,74 @@ hip adductions it holds the 3D body nearly planar, so that a gait learnt on the 
 can walk in 3D while lateral balance is learnt; a list of runs that lowers ``scale`` to 0,
 each starting from the last (``algo.pretrained``), removes it: the assistive-force
 curriculum of Yu, Turk & Liu 2018 ("Learning symmetric and low-energy locomotion", ACM TOG
-37(4)). Not in paper 000; results under an assist are not results of the unassisted body.
+37(4)); or ``adapt`` lowers it within one run as the episodes get long (`Assist`). Not in
+paper 000; results under an assist are not results of the unassisted body.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import mujoco
+import numpy as np
 
-KEYS = {"scale", "stiffness", "damping"}
+log = logging.getLogger(__name__)
+KEYS = {"scale", "stiffness", "damping", "adapt"}
+ADAPT_KEYS = {"target_steps", "step", "window"}
 
 
-def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> None:
-    """Add the assist's joint stiffness and damping to ``model`` in place (None: nothing)."""
+@dataclass
+class Assist:
+    """The springs and dampers added to ``model`` (per joint / dof, at scale 1) and the
+    scale they are at; with ``adapt`` (``target_steps``, ``step``, ``window``) the scale
+    drops by ``step`` each time the last ``window`` finished episodes of this env average
+    ``target_steps`` control steps or more (self-paced, never back up; the drops are
+    logged to the run's train.log)."""
+
+    model: mujoco.MjModel
+    stiffness: np.ndarray  # [njnt] added stiffness at scale 1
+    damping: np.ndarray  # [nv] added damping at scale 1
+    base: tuple[np.ndarray, np.ndarray]  # the model's own stiffness and damping
+    scale: float
+    target_steps: float | None = None
+    step: float = 0.1
+    window: int = 10
+    lengths: list[int] = field(default_factory=list)
+
+    def set_scale(self, scale: float) -> None:
+        self.scale = max(0.0, float(scale))
+        self.model.jnt_stiffness[:] = self.base[0] + self.scale * self.stiffness
+        self.model.dof_damping[:] = self.base[1] + self.scale * self.damping
+
+    def episodes_ended(self, lengths: np.ndarray) -> None:
+        """Count finished episodes' lengths (control steps); maybe lower the scale."""
+        if self.target_steps is None or self.scale <= 0.0:
+            return
+        self.lengths.extend(int(n) for n in lengths)
+        while len(self.lengths) >= self.window:
+            recent, self.lengths = self.lengths[:self.window], self.lengths[self.window:]
+            mean = float(np.mean(recent))
+            if mean >= self.target_steps:
+                self.set_scale(round(self.scale - self.step, 6))
+                log.info("assist scale %.3f (the last %d episodes averaged %.0f steps)",
+                         self.scale, self.window, mean)
+
+
+def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Assist | None:
+    """Add the assist's joint stiffness and damping to ``model`` in place; the `Assist`
+    (None without one)."""
     if not assist:
-        return
+        return None
     unknown = set(assist) - KEYS
     if unknown:
         raise KeyError(f"env.assist has unknown keys {sorted(unknown)}; use {sorted(KEYS)}")
     scale = float(assist.get("scale", 1.0))
     if scale < 0:
         raise ValueError(f"env.assist.scale={scale}: a factor >= 0 (0 turns the assist off)")
+    k, c = np.zeros(model.njnt), np.zeros(model.nv)
     for kind in ("stiffness", "damping"):
         for name, value in dict(assist.get(kind) or {}).items():
             j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name))
@@ -39,6 +84,19 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Non
             if float(value) < 0:
                 raise ValueError(f"env.assist.{kind}.{name}={value}: must be >= 0")
             if kind == "stiffness":
-                model.jnt_stiffness[j] += scale * float(value)
+                k[j] += float(value)
             else:
-                model.dof_damping[model.jnt_dofadr[j]] += scale * float(value)
+                c[model.jnt_dofadr[j]] += float(value)
+    adapt = dict(assist.get("adapt") or {})
+    if set(adapt) - ADAPT_KEYS:
+        raise KeyError(f"env.assist.adapt has unknown keys {sorted(set(adapt) - ADAPT_KEYS)}; "
+                       f"use {sorted(ADAPT_KEYS)}")
+    out = Assist(model, k, c, (model.jnt_stiffness.copy(), model.dof_damping.copy()), scale)
+    if adapt:
+        out.target_steps = float(adapt["target_steps"])
+        out.step = float(adapt.get("step", 0.1))
+        out.window = int(adapt.get("window", 10))
+        if not (out.step > 0 and out.window >= 1):
+            raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1")
+    out.set_scale(scale)
+    return out

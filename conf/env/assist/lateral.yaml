@@ -1,7 +1,9 @@
 # Training assist (loco/envs/assist.py): springs and dampers that hold the 3D body nearly
 # planar (pelvis sideways / yaw, hip adduction), for a gait learnt on the planar twin; lower
 # `scale` to 0 over a list of runs (benchmarks/walk_assist_stages.py). Not in paper 000.
-# With scale 1 the planar walker walks 10 s from 8 of 10 mid-gait starts; at 0.3 it falls.
+# With scale 1 the planar walker walks 10 s from 8 of 10 mid-gait starts; at 0.6 it falls.
+# Self-paced within one run: +env.assist.adapt={target_steps:400,step:0.05,window:10}
+# (each 10 finished episodes averaging >= 400 steps lower `scale` by 0.05; train.log).
 scale: 1.0
 stiffness:            # N/m (pelvis_tz), N m/rad (the rest)
   pelvis_tz: 5000.0

@@ -30,8 +30,7 @@ GroupFn = Callable[[SimpleNamespace], np.ndarray]
 def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
     """Body named by ``cfg.body`` (a YAML in assets/models/bodies/ or a path) on ``cfg.terrain``.
 
-    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model;
-    ``cfg.assist`` adds training springs and dampers (`loco.envs.assist`).
+    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model.
     """
     models = assets_dir() / "models"
     name = str(cfg.get("body", "gait14dof22musc"))
@@ -48,9 +47,7 @@ def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
         if terrain not in scenes:
             raise KeyError(f"body {name} has no {terrain!r} scene; choose from {list(scenes)}")
         mjcf = models / scenes[terrain]
-    body = load_body(mjcf, raw)
-    apply_assist(body.model, cfg.get("assist"))
-    return body
+    return load_body(mjcf, raw)
 
 
 class Task:
@@ -69,6 +66,8 @@ class Task:
         self.groups: dict[str, tuple[int, GroupFn]] = {}
         self.rng = np.random.default_rng()
         self.t = np.zeros(self.n, np.int64)  # control steps since reset, per world
+        # training springs and dampers (`loco.envs.assist`), maybe lowered as episodes end
+        self.assist = apply_assist(self.model, cfg.get("assist"))
 
     def seed(self, seed: int | None) -> None:
         """Seed the task's random draws (initial noise, targets, random observations)."""
@@ -103,6 +102,9 @@ class Task:
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
         """Initial state for worlds ``idx``; subclasses extend it to reset their memory."""
+        if self.assist is not None:
+            ended = self.t[idx]
+            self.assist.episodes_ended(ended[ended > 0])
         qpos, qvel, act = self.initial_state(idx)
         sim.reset_worlds(idx, qpos, qvel, act)
         self.t[idx] = 0
