@@ -43,6 +43,8 @@ class Assist:
     step: float = 0.1
     window: int = 10
     lengths: list[int] = field(default_factory=list)
+    episodes: int = 0  # finished episodes counted
+    steps: int = 0  # control steps in them (about this env's frames / num_worlds)
 
     def set_scale(self, scale: float) -> None:
         self.scale = max(0.0, float(scale))
@@ -54,13 +56,16 @@ class Assist:
         if self.target_steps is None or self.scale <= 0.0:
             return
         self.lengths.extend(int(n) for n in lengths)
+        self.episodes += len(lengths)
+        self.steps += int(np.sum(lengths))
         while len(self.lengths) >= self.window:
             recent, self.lengths = self.lengths[:self.window], self.lengths[self.window:]
             mean = float(np.mean(recent))
             if mean >= self.target_steps:
                 self.set_scale(round(self.scale - self.step, 6))
-                log.info("assist scale %.3f (the last %d episodes averaged %.0f steps)",
-                         self.scale, self.window, mean)
+                log.info("assist scale %.3f (the last %d episodes averaged %.0f steps; "
+                         "%d episodes, %d steps so far)", self.scale, self.window, mean,
+                         self.episodes, self.steps)
 
 
 def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Assist | None:
