@@ -451,6 +451,15 @@ def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
     task.t[:] = 6
     env.reset()
     assert a.scale == 0.0 and task.model.jnt_stiffness[j.id] == 0.0
+    assist["adapt"]["raise_below"] = 3  # now short episodes give the assist back
+    env = make_loco_env(env_cfg("walk", 2, assist=assist), seed=0)
+    a = env.task.assist
+    a.episodes_ended(np.array([2, 2]))
+    assert a.scale == pytest.approx(0.5)  # never above the start
+    a.episodes_ended(np.array([5, 5, 2, 2]))  # one window down, one back up
+    assert a.scale == pytest.approx(0.5)
+    a.episodes_ended(np.array([5, 5, 3, 3]))  # down; 3 is neither >= 4 nor < 3
+    assert a.scale == pytest.approx(0.3)
     with pytest.raises(KeyError, match="adapt has unknown keys"):
         make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target": 3}}), seed=0)
 

@@ -23,7 +23,7 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 KEYS = {"scale", "stiffness", "damping", "adapt"}
-ADAPT_KEYS = {"target_steps", "step", "window"}
+ADAPT_KEYS = {"target_steps", "step", "window", "raise_below"}
 
 
 @dataclass
@@ -31,8 +31,9 @@ class Assist:
     """The springs and dampers added to ``model`` (per joint / dof, at scale 1) and the
     scale they are at; with ``adapt`` (``target_steps``, ``step``, ``window``) the scale
     drops by ``step`` each time the last ``window`` finished episodes of this env average
-    ``target_steps`` control steps or more (self-paced, never back up; the drops are
-    logged to the run's train.log)."""
+    ``target_steps`` control steps or more (self-paced; the changes are logged to the run's
+    train.log), and with ``raise_below`` rises by ``step`` (up to its start) when they
+    average fewer: the assist then stays where the policy can just walk."""
 
     model: mujoco.MjModel
     stiffness: np.ndarray  # [njnt] added stiffness at scale 1
@@ -45,6 +46,8 @@ class Assist:
     lengths: list[int] = field(default_factory=list)
     episodes: int = 0  # finished episodes counted
     steps: int = 0  # control steps in them (about this env's frames / num_worlds)
+    raise_below: float | None = None
+    start: float = 1.0  # the scale raises do not pass
 
     def set_scale(self, scale: float) -> None:
         self.scale = max(0.0, float(scale))
@@ -53,7 +56,7 @@ class Assist:
 
     def episodes_ended(self, lengths: np.ndarray) -> None:
         """Count finished episodes' lengths (control steps); maybe lower the scale."""
-        if self.target_steps is None or self.scale <= 0.0:
+        if self.target_steps is None or (self.scale <= 0.0 and self.raise_below is None):
             return
         self.lengths.extend(int(n) for n in lengths)
         self.episodes += len(lengths)
@@ -63,9 +66,13 @@ class Assist:
             mean = float(np.mean(recent))
             if mean >= self.target_steps:
                 self.set_scale(round(self.scale - self.step, 6))
-                log.info("assist scale %.3f (the last %d episodes averaged %.0f steps; "
-                         "%d episodes, %d steps so far)", self.scale, self.window, mean,
-                         self.episodes, self.steps)
+            elif self.raise_below is not None and mean < self.raise_below:
+                self.set_scale(round(min(self.start, self.scale + self.step), 6))
+            else:
+                continue
+            log.info("assist scale %.3f (the last %d episodes averaged %.0f steps; "
+                     "%d episodes, %d steps so far)", self.scale, self.window, mean,
+                     self.episodes, self.steps)
 
 
 def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Assist | None:
@@ -101,6 +108,8 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
         out.target_steps = float(adapt["target_steps"])
         out.step = float(adapt.get("step", 0.1))
         out.window = int(adapt.get("window", 10))
+        below = adapt.get("raise_below")
+        out.raise_below, out.start = (None if below is None else float(below)), scale
         if not (out.step > 0 and out.window >= 1):
             raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1")
     out.set_scale(scale)
