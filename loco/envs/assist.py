@@ -63,12 +63,12 @@ class Assist:
         self.steps += int(np.sum(lengths))
         while len(self.lengths) >= self.window:
             recent, self.lengths = self.lengths[:self.window], self.lengths[self.window:]
-            mean = float(np.mean(recent))
+            mean, before = float(np.mean(recent)), self.scale
             if mean >= self.target_steps:
                 self.set_scale(round(self.scale - self.step, 6))
             elif self.raise_below is not None and mean < self.raise_below:
                 self.set_scale(round(min(self.start, self.scale + self.step), 6))
-            else:
+            if self.scale == before:
                 continue
             log.info("assist scale %.3f (the last %d episodes averaged %.0f steps; "
                      "%d episodes, %d steps so far)", self.scale, self.window, mean,
