@@ -460,6 +460,14 @@ def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
     assert a.scale == pytest.approx(0.5)
     a.episodes_ended(np.array([5, 5, 3, 3]))  # down; 3 is neither >= 4 nor < 3
     assert a.scale == pytest.approx(0.3)
+    from omegaconf import OmegaConf
+
+    from loco.loop.run import eval_env_config
+
+    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral",
+                   "+env.assist.adapt={target_steps:300}", "+eval_env.assist.scale=0.0")
+    ev = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
+    assert ev["assist"]["scale"] == 0.0 and "adapt" not in ev["assist"]  # evaluations: fixed
     with pytest.raises(KeyError, match="adapt has unknown keys"):
         make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target": 3}}), seed=0)
 
