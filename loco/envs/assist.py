@@ -55,7 +55,7 @@ class Assist:
         self.model.dof_damping[:] = self.base[1] + self.scale * self.damping
 
     def episodes_ended(self, lengths: np.ndarray) -> None:
-        """Count finished episodes' lengths (control steps); maybe lower the scale."""
+        """Count finished episodes' lengths (control steps); maybe lower or raise the scale."""
         if self.target_steps is None or (self.scale <= 0.0 and self.raise_below is None):
             return
         self.lengths.extend(int(n) for n in lengths)
