@@ -472,6 +472,31 @@ def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
         make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target": 3}}), seed=0)
 
 
+def test_a_resumed_run_continues_at_its_adapted_assist_scale(tmp_path):
+    """The training assist's scale goes to metrics.csv and checkpoints; a resumed run's
+    training env starts where it was (not at env.assist.scale); evaluations stay fixed."""
+    from conftest import train_in_process
+
+    from loco.loop.run import Run
+
+    args = ["+algo=sac_vec", "env=walk", "progress=false", "frames_per_batch=100",
+            "collector.init_random_frames=100", "buffer.batch_size=8", "algo.utd_ratio=0.05",
+            "eval_every=0", "algo.actor.hidden=32", "algo.critic.hidden=32",
+            "env.num_worlds=2", "env.max_episode_steps=20", "+env/assist=lateral",
+            "+env.assist.adapt={target_steps:1,step:0.01,window:1}"]
+    run = train_in_process(make_cfg(*args, "total_frames=300"), tmp_path)
+    scales = pd.read_csv(tmp_path / "metrics.csv")["assist_scale"]
+    assert scales.iloc[0] < 1.0 and scales.is_monotonic_decreasing
+    saved = run.extra["assist_scale"]
+    assert saved == pytest.approx(scales.iloc[-1]) and saved < scales.iloc[0]
+    resumed = Run.open(make_cfg(*args, "total_frames=400", f"resume={tmp_path}"), tmp_path)
+    try:
+        assert resumed.env_fn()().task.assist.scale == pytest.approx(saved)
+        assert resumed.env_fn(single_world=True)().task.assist.scale == 1.0
+    finally:
+        resumed.close()
+
+
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
     """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
     first step scores near the maximum of 6), a standing start is not."""

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 log = logging.getLogger(__name__)
-KEYS = {"scale", "stiffness", "damping", "adapt"}
+KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale"}
 ADAPT_KEYS = {"target_steps", "step", "window", "raise_below"}
 
 
@@ -33,7 +33,9 @@ class Assist:
     drops by ``step`` each time the last ``window`` finished episodes of this env average
     ``target_steps`` control steps or more (self-paced; the changes are logged to the run's
     train.log), and with ``raise_below`` rises by ``step`` (up to its start) when they
-    average fewer: the assist then stays where the policy can just walk."""
+    average fewer: the assist then stays where the policy can just walk. A resumed run's
+    training env starts at the scale of its last checkpoint (``resumed_scale``, which
+    `loco.loop.run.Run` sets; raises still stop at ``scale``)."""
 
     model: mujoco.MjModel
     stiffness: np.ndarray  # [njnt] added stiffness at scale 1
@@ -103,14 +105,17 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
     if set(adapt) - ADAPT_KEYS:
         raise KeyError(f"env.assist.adapt has unknown keys {sorted(set(adapt) - ADAPT_KEYS)}; "
                        f"use {sorted(ADAPT_KEYS)}")
-    out = Assist(model, k, c, (model.jnt_stiffness.copy(), model.dof_damping.copy()), scale)
+    out = Assist(model, k, c, (model.jnt_stiffness.copy(), model.dof_damping.copy()), scale,
+                 start=scale)
     if adapt:
         out.target_steps = float(adapt["target_steps"])
         out.step = float(adapt.get("step", 0.1))
         out.window = int(adapt.get("window", 10))
         below = adapt.get("raise_below")
-        out.raise_below, out.start = (None if below is None else float(below)), scale
+        out.raise_below = None if below is None else float(below)
         if not (out.step > 0 and out.window >= 1):
             raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1")
-    out.set_scale(scale)
+    # a resumed run's training env continues at the scale its last checkpoint had
+    resumed = assist.get("resumed_scale")
+    out.set_scale(scale if resumed is None else float(resumed))
     return out

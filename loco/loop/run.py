@@ -65,6 +65,7 @@ class Run:
     extra: dict[str, Any] = field(default_factory=dict)  # recipe state saved in checkpoints
     _payload: dict[str, Any] | None = None
     _eval_env: EnvBase | None = None
+    _assist: Any = None  # the in-process training env's `loco.envs.assist.Assist`, if any
     _recent_return: float = math.nan
     _clock: float = field(default_factory=time.perf_counter)
     stop_requested: bool = False  # set by SIGTERM: stop (and save) at the next batch's end
@@ -111,6 +112,8 @@ class Run:
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
         if single_world:
             env_cfg = eval_env_config(env_cfg, self.cfg)
+        elif isinstance(env_cfg.get("assist"), dict) and "assist_scale" in self.extra:
+            env_cfg["assist"]["resumed_scale"] = float(self.extra["assist_scale"])
         seed = int(self.cfg.seed) + seed_offset + self.frames
         return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
 
@@ -159,7 +162,16 @@ class Run:
         cfg = self.cfg
         if until is not None:
             cfg = OmegaConf.merge(cfg, {"total_frames": int(until)})
-        return make_collector(cfg, self.env_fn(), policy, self.frames, self.device, random_frames)
+        collector = make_collector(cfg, self.env_fn(), policy, self.frames, self.device,
+                                   random_frames)
+        self._assist = _training_assist(collector)
+        if (self._assist is None and cfg.collector.name != "sync"
+                and ((cfg.env.get("assist") or {}).get("adapt"))):
+            warnings.warn(f"env.assist.adapt with collector={cfg.collector.name}: each worker's "
+                          "env lowers its own assist, unlogged in metrics.csv, and a resumed "
+                          "run restarts it at env.assist.scale; use collector=sync to track "
+                          "it", stacklevel=2)
+        return collector
 
     @property
     def done(self) -> bool:
@@ -193,6 +205,8 @@ class Run:
             "fps": batch.numel() / max(elapsed, 1e-9),
         }
         row.update(_episode_stats(batch, self.reward_term_names))
+        if self._assist is not None:  # the training assist's scale (it may adapt)
+            row["assist_scale"] = self._assist.scale
         if not math.isnan(row["episode_return"]):
             self._recent_return = row["episode_return"]
         row.update({k: float(v) for k, v in (losses or {}).items()})
@@ -235,6 +249,8 @@ class Run:
         return result
 
     def _payload_now(self, with_training_state: bool = True) -> dict[str, Any]:
+        if self._assist is not None:  # a resumed run continues at this scale
+            self.extra["assist_scale"] = self._assist.scale
         payload: dict[str, Any] = {
             "loco_checkpoint": ckpt.FORMAT,
             "config": OmegaConf.to_container(self.cfg, resolve=True),
@@ -275,6 +291,14 @@ class Run:
             self.metrics.close()
         if self._eval_env is not None and not self._eval_env.is_closed:
             self._eval_env.close()
+
+
+def _training_assist(collector: Any) -> Any:
+    """The `Assist` of a collector's in-process env (sync collector), else None."""
+    env = getattr(collector, "env", None)
+    while env is not None and not hasattr(env, "task") and hasattr(env, "base_env"):
+        env = env.base_env
+    return getattr(getattr(env, "task", None), "assist", None)
 
 
 def _load_named(targets: Mapping[str, Any], states: Mapping[str, Any], what: str) -> None:
