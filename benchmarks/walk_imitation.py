@@ -111,6 +111,15 @@ def snapshot_curve(run_dir, name: str, episodes: int = 10, extra: str | None = N
     return lines
 
 
+def assist_line(m: pd.DataFrame) -> list[str]:
+    """The training assist's scale (`env.assist`, metrics.csv) every 10k frames, if any."""
+    if "assist_scale" not in m:
+        return []
+    at = m.groupby(m.frames // 10_000).assist_scale.last()
+    return ["Training assist scale (`env.assist`, at the end of each 10k frames): "
+            + ", ".join(f"{x:.2f}" for x in at) + ".", ""]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--frames", type=int, default=200_000)
@@ -155,6 +164,7 @@ def main() -> None:
              f"(steps of 0.01 s, from {START_WORDS[args.eval_start]}) "
              "every 10k frames: "
              + ", ".join(f"{x:.0f}" for x in ev.eval_length) + ".", "",
+             *assist_line(m),
              "Training episodes (first and last quarter), per-episode sums of the terms:", "",
              "| quarter | length | " + " | ".join(c[5:] for c in cols) + " |",
              "|---|---|" + "---|" * len(cols)]
