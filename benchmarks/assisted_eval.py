@@ -1,0 +1,79 @@
+"""A walker trained under a training assist (`env.assist`), measured at fixed assist scales.
+
+For each checkpoint and each scale (0: the unassisted body), `--episodes` deterministic
+episodes of up to 10 s from mid-gait starts (or `--start standphase`: the standing keyframe
+at rest, the imitation clock at a random phase) in the run's evaluation env with
+`env.assist.scale` set (its `adapt` schedule dropped): mean duration, how many walk 10 s,
+how many pass 5 m forward, the longest distance. Writes `benchmarks/results/<name>.csv`
+and `.md`; rollouts are kept in `<run>/rollouts/` and reused.
+
+    python benchmarks/assisted_eval.py <run dir> --checkpoints frames_000100000,best
+        [--scales 0,0.1,0.2] [--episodes 10] [--start midgait|standphase] [--name NAME]
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+from pathlib import Path
+
+import pandas as pd
+import walk_survival as ws
+from walk_imitation import STARTS
+
+OUT = ws.OUT
+
+
+def main() -> None:
+    from omegaconf import OmegaConf
+
+    from loco.analysis import gait
+    from loco.analysis.rollout import load_rollout, record_rollout, rollout_path
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("run")
+    parser.add_argument("--checkpoints", required=True, help="comma-separated, e.g. best")
+    parser.add_argument("--scales", default="0,0.1,0.2")
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--start", default="midgait", choices=["midgait", "standphase"])
+    parser.add_argument("--name", default="assisted_eval")
+    args = parser.parse_args()
+    run = Path(args.run)
+    cfg = OmegaConf.load(run / "config.yaml")
+    assist = OmegaConf.to_container(cfg.env.get("assist") or {}, resolve=True)
+    if not assist:
+        raise SystemExit(f"{run}: its env has no env.assist; this measures assisted runs")
+    assist.pop("adapt", None)
+    rows = []
+    for ck in args.checkpoints.split(","):
+        for scale in (float(s) for s in args.scales.split(",")):
+            path = rollout_path(run, f"{args.start}{args.episodes}_assist{scale:.3f}_{ck}")
+            if not path.is_file():
+                record_rollout(run, name=path.stem, episodes=args.episodes, checkpoint=ck,
+                               max_steps=1000, env_overrides={
+                                   **STARTS[args.start], "assist": {**assist, "scale": scale}})
+            r = load_rollout(path)
+            t = pd.concat([gait.path_table({ck: r}, episode=i) for i in range(args.episodes)])
+            rows.append({"checkpoint": ck, "assist": scale, "mean_s": t.steps.mean() * r.dt,
+                         "walked_10s": int((t.steps >= 1000).sum()),
+                         "past_5m": int((t.forward_m >= 5).sum()), "best_m": t.forward_m.max()})
+    df = pd.DataFrame(rows)
+    df.to_csv(OUT / f"{args.name}.csv", index=False, float_format="%.3f")
+    lines = [f"# A run trained under an assist, at fixed assist scales ({args.name})", "",
+             f"Machine: {platform.machine()}. Command: `python benchmarks/assisted_eval.py "
+             f"{args.run} --checkpoints {args.checkpoints} --scales {args.scales} --episodes "
+             f"{args.episodes} --start {args.start} --name {args.name}`.", "",
+             f"{args.episodes} deterministic episodes (10 s limit) from "
+             + ("mid-gait starts" if args.start == "midgait" else
+                "standing (keyframe at rest, imitation clock at a random phase)")
+             + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
+             "| checkpoint | assist | mean s | walked 10 s | past 5 m | best m |",
+             "|---|---|---|---|---|---|"]
+    lines += [f"| {r.checkpoint} | {r.assist:.2f} | {r.mean_s:.2f} | {r.walked_10s} | "
+              f"{r.past_5m} | {r.best_m:.2f} |" for r in df.itertuples()]
+    (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
