@@ -5,10 +5,12 @@ episodes of up to 10 s from mid-gait starts (or `--start standphase`: the standi
 at rest, the imitation clock at a random phase) in the run's evaluation env with
 `env.assist.scale` set (its `adapt` schedule dropped): mean duration, how many walk 10 s,
 how many pass 5 m forward, the longest distance. Writes `benchmarks/results/<name>.csv`
-and `.md`; rollouts are kept in `<run>/rollouts/` and reused.
+and `.md`; rollouts are kept in `<run>/rollouts/` and reused. Each `--without j1,j2`
+adds rows with those joints' springs and dampers removed (which springs the policy leans on).
 
     python benchmarks/assisted_eval.py <run dir> --checkpoints frames_000100000,best
         [--scales 0,0.1,0.2] [--episodes 10] [--start midgait|standphase] [--name NAME]
+        [--without pelvis_tz,pelvis_list,pelvis_rotation ...]
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--start", default="midgait", choices=["midgait", "standphase"])
     parser.add_argument("--name", default="assisted_eval")
+    parser.add_argument("--without", action="append", default=[],
+                        help="comma-separated joints whose springs a variant removes")
     args = parser.parse_args()
     run = Path(args.run)
     cfg = OmegaConf.load(run / "config.yaml")
@@ -44,33 +48,45 @@ def main() -> None:
     if not assist:
         raise SystemExit(f"{run}: its env has no env.assist; this measures assisted runs")
     assist.pop("adapt", None)
+    variants = {"all": set()} | {f"without {w}": set(w.split(",")) for w in args.without}
     rows = []
     for ck in args.checkpoints.split(","):
         for scale in (float(s) for s in args.scales.split(",")):
-            path = rollout_path(run, f"{args.start}{args.episodes}_assist{scale:.3f}_{ck}")
-            if not path.is_file():
-                record_rollout(run, name=path.stem, episodes=args.episodes, checkpoint=ck,
-                               max_steps=1000, env_overrides={
-                                   **STARTS[args.start], "assist": {**assist, "scale": scale}})
-            r = load_rollout(path)
-            t = pd.concat([gait.path_table({ck: r}, episode=i) for i in range(args.episodes)])
-            rows.append({"checkpoint": ck, "assist": scale, "mean_s": t.steps.mean() * r.dt,
-                         "walked_10s": int((t.steps >= 1000).sum()),
-                         "past_5m": int((t.forward_m >= 5).sum()), "best_m": t.forward_m.max()})
+            for label, drop in variants.items():
+                if drop and scale == 0:  # nothing to remove
+                    continue
+                springs = {**assist, "scale": scale, **{
+                    kind: {j: v for j, v in (assist.get(kind) or {}).items() if j not in drop}
+                    for kind in ("stiffness", "damping")}}
+                tag = "" if not drop else "_without_" + "_".join(sorted(drop))
+                path = rollout_path(run, f"{args.start}{args.episodes}_assist{scale:.3f}{tag}_{ck}")
+                if not path.is_file():
+                    record_rollout(run, name=path.stem, episodes=args.episodes, checkpoint=ck,
+                                   max_steps=1000,
+                                   env_overrides={**STARTS[args.start], "assist": springs})
+                r = load_rollout(path)
+                t = pd.concat([gait.path_table({ck: r}, episode=i)
+                               for i in range(args.episodes)])
+                rows.append({"checkpoint": ck, "assist": scale, "springs": label,
+                             "mean_s": t.steps.mean() * r.dt,
+                             "walked_10s": int((t.steps >= 1000).sum()),
+                             "past_5m": int((t.forward_m >= 5).sum()),
+                             "best_m": t.forward_m.max()})
     df = pd.DataFrame(rows)
     df.to_csv(OUT / f"{args.name}.csv", index=False, float_format="%.3f")
     lines = [f"# A run trained under an assist, at fixed assist scales ({args.name})", "",
              f"Machine: {platform.machine()}. Command: `python benchmarks/assisted_eval.py "
              f"{args.run} --checkpoints {args.checkpoints} --scales {args.scales} --episodes "
-             f"{args.episodes} --start {args.start} --name {args.name}`.", "",
+             f"{args.episodes} --start {args.start} --name {args.name}"
+             + "".join(f" --without {w}" for w in args.without) + "`.", "",
              f"{args.episodes} deterministic episodes (10 s limit) from "
              + ("mid-gait starts" if args.start == "midgait" else
                 "standing (keyframe at rest, imitation clock at a random phase)")
              + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
-             "| checkpoint | assist | mean s | walked 10 s | past 5 m | best m |",
-             "|---|---|---|---|---|---|"]
-    lines += [f"| {r.checkpoint} | {r.assist:.2f} | {r.mean_s:.2f} | {r.walked_10s} | "
-              f"{r.past_5m} | {r.best_m:.2f} |" for r in df.itertuples()]
+             "| checkpoint | assist | springs | mean s | walked 10 s | past 5 m | best m |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.checkpoint} | {r.assist:.2f} | {r.springs} | {r.mean_s:.2f} | "
+              f"{r.walked_10s} | {r.past_5m} | {r.best_m:.2f} |" for r in df.itertuples()]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
