@@ -472,6 +472,33 @@ def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
         make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target": 3}}), seed=0)
 
 
+def test_adaptive_assist_by_forward_distance_counts_metres_not_steps():
+    """env.assist.adapt.target_m: the window's mean is the episodes' forward pelvis
+    displacement (Walk.episode_forward), so surviving without walking does not lower the
+    assist; a task that does not measure it, or both targets, is refused."""
+    assist = {"scale": 0.5, "stiffness": {"pelvis_list": 1000.0},
+              "adapt": {"target_m": 0.5, "step": 0.2, "window": 2}}
+    env = make_loco_env(env_cfg("walk", 2, assist=assist), seed=0)
+    env.reset()
+    task, a = env.task, env.task.assist
+    idx = np.arange(2)
+    assert task.episode_forward(env.sim, idx) == pytest.approx([0.0, 0.0])
+    env.sim.buf["qpos"][0, task.l2m.root_q[0]] += 1.0  # world 0's pelvis 1 m forward
+    assert task.episode_forward(env.sim, idx) == pytest.approx([1.0, 0.0])
+    task.t[:] = 500  # long episodes that went nowhere would have passed target_steps
+    a.episodes_ended(np.array([500, 500]), np.array([0.1, 0.2]))
+    assert a.scale == pytest.approx(0.5)
+    task.reset(env.sim, idx)  # mean of 1.0 and 0.0 m: 0.5, the target
+    assert a.scale == pytest.approx(0.3)
+    with pytest.raises(ValueError, match="forward distances"):
+        a.episodes_ended(np.array([5]))
+    with pytest.raises(KeyError, match="one of target_steps"):
+        make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target_steps": 3, "target_m": 1}}),
+                      seed=0)
+    with pytest.raises(ValueError, match="does not measure forward distance"):
+        make_loco_env(env_cfg("stand", 1, assist=assist), seed=0)
+
+
 def test_a_resumed_run_continues_at_its_adapted_assist_scale(tmp_path):
     """The training assist's scale goes to metrics.csv and checkpoints; a resumed run's
     training env starts where it was (not at env.assist.scale); evaluations stay fixed."""

@@ -23,7 +23,7 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale"}
-ADAPT_KEYS = {"target_steps", "step", "window", "raise_below"}
+ADAPT_KEYS = {"target_steps", "target_m", "step", "window", "raise_below"}
 
 
 @dataclass
@@ -33,7 +33,10 @@ class Assist:
     drops by ``step`` each time the last ``window`` finished episodes of this env average
     ``target_steps`` control steps or more (self-paced; the changes are logged to the run's
     train.log), and with ``raise_below`` rises by ``step`` (up to its start) when they
-    average fewer: the assist then stays where the policy can just walk. A resumed run's
+    average fewer: the assist then stays where the policy can just walk. With ``target_m``
+    instead, the measure is the metres an episode's pelvis moved forward (walk tasks;
+    ``raise_below`` in metres too): under the springs a policy can stay up for the whole
+    episode without walking, and that should not lower the assist. A resumed run's
     training env starts at the scale of its last checkpoint (``resumed_scale``, which
     `loco.loop.run.Run` sets; raises still stop at ``scale``)."""
 
@@ -43,6 +46,7 @@ class Assist:
     base: tuple[np.ndarray, np.ndarray]  # the model's own stiffness and damping
     scale: float
     target_steps: float | None = None
+    target_m: float | None = None  # instead of target_steps: mean forward metres
     step: float = 0.1
     window: int = 10
     lengths: list[int] = field(default_factory=list)
@@ -56,24 +60,33 @@ class Assist:
         self.model.jnt_stiffness[:] = self.base[0] + self.scale * self.stiffness
         self.model.dof_damping[:] = self.base[1] + self.scale * self.damping
 
-    def episodes_ended(self, lengths: np.ndarray) -> None:
-        """Count finished episodes' lengths (control steps); maybe lower or raise the scale."""
-        if self.target_steps is None or (self.scale <= 0.0 and self.raise_below is None):
+    def episodes_ended(self, lengths: np.ndarray, forward: np.ndarray | None = None) -> None:
+        """Count finished episodes' lengths (control steps) and forward metres (needed with
+        ``target_m``); maybe lower or raise the scale."""
+        target = self.target_m if self.target_m is not None else self.target_steps
+        if target is None or (self.scale <= 0.0 and self.raise_below is None):
             return
-        self.lengths.extend(int(n) for n in lengths)
+        if self.target_m is not None:
+            if forward is None:
+                raise ValueError("env.assist.adapt.target_m needs the episodes' forward "
+                                 "distances, which this task does not measure; use target_steps")
+            self.lengths.extend(float(x) for x in forward)
+        else:
+            self.lengths.extend(int(n) for n in lengths)
         self.episodes += len(lengths)
         self.steps += int(np.sum(lengths))
         while len(self.lengths) >= self.window:
             recent, self.lengths = self.lengths[:self.window], self.lengths[self.window:]
             mean, before = float(np.mean(recent)), self.scale
-            if mean >= self.target_steps:
+            if mean >= target:
                 self.set_scale(round(self.scale - self.step, 6))
             elif self.raise_below is not None and mean < self.raise_below:
                 self.set_scale(round(min(self.start, self.scale + self.step), 6))
             if self.scale == before:
                 continue
-            log.info("assist scale %.3f (the last %d episodes averaged %.0f steps; "
+            log.info("assist scale %.3f (the last %d episodes averaged %.4g %s; "
                      "%d episodes, %d steps so far)", self.scale, self.window, mean,
+                     "m forward" if self.target_m is not None else "steps",
                      self.episodes, self.steps)
 
 
@@ -108,7 +121,13 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
     out = Assist(model, k, c, (model.jnt_stiffness.copy(), model.dof_damping.copy()), scale,
                  start=scale)
     if adapt:
-        out.target_steps = float(adapt["target_steps"])
+        if ("target_steps" in adapt) == ("target_m" in adapt):
+            raise KeyError(f"env.assist.adapt={adapt}: give one of target_steps (mean "
+                           "episode length) or target_m (mean forward metres)")
+        if "target_m" in adapt:
+            out.target_m = float(adapt["target_m"])
+        else:
+            out.target_steps = float(adapt["target_steps"])
         out.step = float(adapt.get("step", 0.1))
         out.window = int(adapt.get("window", 10))
         below = adapt.get("raise_below")

@@ -3,7 +3,9 @@
 # `scale` to 0 over a list of runs (benchmarks/walk_assist_stages.py). Not in paper 000.
 # With scale 1 the planar walker walks 10 s from 8 of 10 mid-gait starts; at 0.6 it falls.
 # Self-paced within one run: +env.assist.adapt={target_steps:400,step:0.05,window:10}
-# (each 10 finished episodes averaging >= 400 steps lower `scale` by 0.05; train.log).
+# (each 10 finished episodes averaging >= 400 steps lower `scale` by 0.05; train.log), or by
+# distance walked, {target_m:3.0,...} (mean forward metres: under the springs a policy can
+# survive a whole episode without walking, session 16); raise_below gives it back.
 scale: 1.0
 stiffness:            # N/m (pelvis_tz), N m/rad (the rest)
   pelvis_tz: 5000.0

@@ -68,12 +68,21 @@ class Task:
         self.t = np.zeros(self.n, np.int64)  # control steps since reset, per world
         # training springs and dampers (`loco.envs.assist`), maybe lowered as episodes end
         self.assist = apply_assist(self.model, cfg.get("assist"))
+        if (self.assist is not None and self.assist.target_m is not None
+                and type(self).episode_forward is Task.episode_forward):
+            raise ValueError(f"env.assist.adapt.target_m: task {type(self).__name__} does not "
+                             "measure forward distance (the walk tasks do); use target_steps")
 
     def seed(self, seed: int | None) -> None:
         """Seed the task's random draws (initial noise, targets, random observations)."""
         self.rng = np.random.default_rng(seed)
 
     # ---- to override ---------------------------------------------------------------------
+    def episode_forward(self, sim: BatchSim, idx: np.ndarray) -> np.ndarray | None:
+        """Metres worlds ``idx`` moved forward since their reset (None: not measured; the
+        walk tasks measure it, for ``env.assist.adapt.target_m``)."""
+        return None
+
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         raise NotImplementedError
 
@@ -104,7 +113,10 @@ class Task:
         """Initial state for worlds ``idx``; subclasses extend it to reset their memory."""
         if self.assist is not None:
             ended = self.t[idx]
-            self.assist.episodes_ended(ended[ended > 0])
+            done = ended > 0
+            forward = (self.episode_forward(sim, idx) if self.assist.target_m is not None
+                       else None)
+            self.assist.episodes_ended(ended[done], None if forward is None else forward[done])
         qpos, qvel, act = self.initial_state(idx)
         sim.reset_worlds(idx, qpos, qvel, act)
         self.t[idx] = 0

@@ -111,6 +111,7 @@ class WalkTask(Task):
         imu_terms = [t for t in self.reward.names if t.startswith("imu_")]
         self.imu_ref = load_imu_reference(cfg) if imu_terms else np.zeros((1, 3))
         self.contact = np.ones((n, 2), bool)
+        self.x0 = np.zeros(n)  # pelvis x at reset (`episode_forward`)
         self.acc_t = np.zeros(n)
         self.acc_v = np.zeros((n, 2))
         self.acc_e = np.zeros(n)
@@ -162,9 +163,14 @@ class WalkTask(Task):
         self.contact[idx] = True
         self.acc_t[idx], self.acc_v[idx], self.acc_e[idx] = 0.0, 0.0, 0.0
         self.height0[idx] = q["pelvis"][idx, 0]
+        self.x0[idx] = self._pose(q)[idx, 0]
         self.prev_angles[idx] = leg_joint_angles(q)[idx]
         if self.stepping:
             self.touch_xy[idx] = self._feet_xy(sim.buf["xpos"])[idx]
+
+    def episode_forward(self, sim: BatchSim, idx: np.ndarray) -> np.ndarray:
+        """Pelvis forward (world x) displacement of worlds ``idx`` since their reset."""
+        return self._pose(self.l2m.compute(sim.buf))[idx, 0] - self.x0[idx]
 
     def _feet_xy(self, xpos: np.ndarray) -> np.ndarray:
         """Horizontal positions [N, 2 (right, left), 2] of the feet (MuJoCo world frame)."""
