@@ -49,7 +49,7 @@ class Assist:
     target_m: float | None = None  # instead of target_steps: mean forward metres
     step: float = 0.1
     window: int = 10
-    lengths: list[int] = field(default_factory=list)
+    lengths: list[float] = field(default_factory=list)  # per episode: steps, or metres (target_m)
     episodes: int = 0  # finished episodes counted
     steps: int = 0  # control steps in them (about this env's frames / num_worlds)
     raise_below: float | None = None
