@@ -48,6 +48,7 @@ def main() -> None:
     if not assist:
         raise SystemExit(f"{run}: its env has no env.assist; this measures assisted runs")
     assist.pop("adapt", None)
+    assist.pop("draw", None)
     variants = {"all": set()} | {f"without {w}": set(w.split(",")) for w in args.without}
     rows = []
     for ck in args.checkpoints.split(","):

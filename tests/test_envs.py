@@ -499,6 +499,41 @@ def test_adaptive_assist_by_forward_distance_counts_metres_not_steps():
         make_loco_env(env_cfg("stand", 1, assist=assist), seed=0)
 
 
+def test_a_drawn_assist_gives_each_episode_its_own_springs():
+    """env.assist.draw=[lo, hi]: each world's episode runs under scale * U(lo, hi), drawn at
+    its reset; a world of the batch moves exactly as a one-world env at its fixed scale
+    does; evaluations drop the draw; a bad range is refused."""
+    assist = {"scale": 0.5, "stiffness": {"pelvis_list": 2000.0, "pelvis_tz": 3000.0},
+              "damping": {"pelvis_list": 100.0}, "draw": [0.0, 1.0]}
+    env = make_loco_env(env_cfg("walk", 3, assist=assist), seed=0)
+    env.reset()
+    a = env.task.assist
+    f = a.factor.copy()
+    assert f.shape == (3,) and ((f >= 0) & (f <= 1)).all() and len(set(f)) == 3
+    fixed = {k: v for k, v in assist.items() if k != "draw"}
+    one = make_loco_env(env_cfg("walk", 1, assist={**fixed, "scale": 0.5 * f[2]}), seed=0)
+    one.reset()
+    nu = env.task.model.nu
+    for t in range(30):
+        ctrl = np.full((3, nu), 0.05 + 0.02 * (t % 3))
+        env.sim.step(ctrl)
+        one.sim.step(ctrl[2:])
+    np.testing.assert_array_equal(env.sim.buf["qpos"][2], one.sim.buf["qpos"][0])
+    assert not np.array_equal(env.sim.buf["qpos"][0], env.sim.buf["qpos"][2])
+    env.task.t[:] = 30
+    env.task.reset(env.sim, np.array([0]))  # a new episode in world 0 only: a new factor
+    assert a.factor[0] != f[0] and (a.factor[1:] == f[1:]).all()
+    from omegaconf import OmegaConf
+
+    from loco.loop.run import eval_env_config
+
+    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral", "+env.assist.draw=[0,1]")
+    ev = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
+    assert "draw" not in ev["assist"]
+    with pytest.raises(ValueError, match="draw"):
+        make_loco_env(env_cfg("walk", 1, assist={**fixed, "draw": [0.8, 0.2]}), seed=0)
+
+
 def test_a_resumed_run_continues_at_its_adapted_assist_scale(tmp_path):
     """The training assist's scale goes to metrics.csv and checkpoints; a resumed run's
     training env starts where it was (not at env.assist.scale); evaluations stay fixed."""

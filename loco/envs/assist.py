@@ -7,8 +7,11 @@ hip adductions it holds the 3D body nearly planar, so that a gait learnt on the 
 can walk in 3D while lateral balance is learnt; a list of runs that lowers ``scale`` to 0,
 each starting from the last (``algo.pretrained``), removes it: the assistive-force
 curriculum of Yu, Turk & Liu 2018 ("Learning symmetric and low-energy locomotion", ACM TOG
-37(4)); or ``adapt`` lowers it within one run as the episodes get long (`Assist`). Not in
-paper 000; results under an assist are not results of the unassisted body.
+37(4)); or ``adapt`` lowers it within one run as the episodes get long (`Assist`).
+``draw: [lo, hi]`` gives each episode its own assist, ``scale`` times a factor drawn
+uniformly from [lo, hi] at the world's reset (domain randomisation over the support: the
+policy, which does not observe it, must walk under weak springs too). Not in paper 000;
+results under an assist are not results of the unassisted body.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import mujoco
 import numpy as np
 
 log = logging.getLogger(__name__)
-KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale"}
+KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale", "draw"}
 ADAPT_KEYS = {"target_steps", "target_m", "step", "window", "raise_below"}
 
 
@@ -54,6 +57,26 @@ class Assist:
     steps: int = 0  # control steps in them (about this env's frames / num_worlds)
     raise_below: float | None = None
     start: float = 1.0  # the scale raises do not pass
+    draw: tuple[float, float] | None = None  # per episode: scale * U(lo, hi)
+    factor: np.ndarray = field(default_factory=lambda: np.ones(0))  # per world, with draw
+
+    def draw_worlds(self, idx: np.ndarray, n: int, rng: np.random.Generator) -> None:
+        """New episodes in worlds ``idx`` (of ``n``): each draws its factor of ``scale``."""
+        if self.draw is None:
+            return
+        if len(self.factor) != n:
+            self.factor = np.ones(n)
+        self.factor[idx] = rng.uniform(*self.draw, len(idx))
+
+    def apply_world(self, i: int) -> None:
+        """Set the shared model's springs to world ``i``'s assist (`BatchSim.before_world`,
+        just before that world steps)."""
+        s = self.scale * self.factor[i]
+        self.model.jnt_stiffness[self._j] = self.base[0][self._j] + s * self.stiffness[self._j]
+        self.model.dof_damping[self._d] = self.base[1][self._d] + s * self.damping[self._d]
+
+    def __post_init__(self) -> None:
+        self._j, self._d = np.flatnonzero(self.stiffness), np.flatnonzero(self.damping)
 
     def set_scale(self, scale: float) -> None:
         self.scale = max(0.0, float(scale))
@@ -134,6 +157,13 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
         out.raise_below = None if below is None else float(below)
         if not (out.step > 0 and out.window >= 1):
             raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1")
+    draw = assist.get("draw")
+    if draw is not None:
+        lo, hi = (float(x) for x in draw)
+        if not 0.0 <= lo <= hi:
+            raise ValueError(f"env.assist.draw={draw}: [lo, hi] with 0 <= lo <= hi, the range "
+                             "of each episode's factor of env.assist.scale")
+        out.draw = (lo, hi)
     # a resumed run's training env continues at the scale its last checkpoint had
     resumed = assist.get("resumed_scale")
     out.set_scale(scale if resumed is None else float(resumed))

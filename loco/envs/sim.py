@@ -15,7 +15,7 @@ leaves the simulator.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -83,6 +83,9 @@ class BatchSim:
         self.ctrl_high = model.actuator_ctrlrange[:, 1].copy()
         self.unstable = np.zeros(self.n, bool)
         self.unstable_count = 0
+        # called with a world's index just before it steps (per-world model parameters on
+        # the shared model, e.g. `loco.envs.assist.Assist.apply_world`); None: no call
+        self.before_world: Callable[[int], None] | None = None
 
     # ---- stepping ------------------------------------------------------------------------
     def step(self, ctrl: np.ndarray) -> np.ndarray:
@@ -91,7 +94,10 @@ class BatchSim:
         model, k, step, copyto = self.model, self.substeps, mujoco.mj_step, np.copyto
         warn, warn_src, ctrls, pairs = self._warn, self._warn_src, self._ctrl, self._pairs
         get_state, spec, rows = mujoco.mj_getState, self._spec, self._rows
+        before = self.before_world
         for i, d in enumerate(self.datas):
+            if before is not None:
+                before(i)
             copyto(ctrls[i], ctrl[i])
             step(model, d, k)
             get_state(model, d, rows[i], spec)

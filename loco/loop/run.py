@@ -341,7 +341,8 @@ def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -
 def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
     """The env config evaluations use: one world, `cfg.eval_env` merged on top (nested
     keys too: `+eval_env.imitation.max_error=null` leaves the other imitation keys), and a
-    training assist's `adapt` schedule dropped (evaluations measure at a fixed assist)."""
+    training assist's `adapt` schedule and per-episode `draw` dropped (evaluations measure
+    at a fixed assist)."""
     out = dict(env_cfg)
     if "num_worlds" in out:
         out["num_worlds"] = 1
@@ -349,6 +350,7 @@ def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
     merged = OmegaConf.to_container(OmegaConf.merge(out, extra), resolve=True)
     if isinstance(merged.get("assist"), dict):
         merged["assist"].pop("adapt", None)
+        merged["assist"].pop("draw", None)
     return merged
 
 

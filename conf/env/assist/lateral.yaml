@@ -6,6 +6,7 @@
 # (each 10 finished episodes averaging >= 400 steps lower `scale` by 0.05; train.log), or by
 # distance walked, {target_m:3.0,...} (mean forward metres: under the springs a policy can
 # survive a whole episode without walking, session 16); raise_below gives it back.
+# Per episode: +env.assist.draw=[0.0,1.0] (each episode at scale * U(0, 1), drawn at reset).
 scale: 1.0
 stiffness:            # N/m (pelvis_tz), N m/rad (the rest)
   pelvis_tz: 5000.0

@@ -117,6 +117,7 @@ class Task:
             forward = (self.episode_forward(sim, idx) if self.assist.target_m is not None
                        else None)
             self.assist.episodes_ended(ended[done], None if forward is None else forward[done])
+            self.assist.draw_worlds(idx, self.n, self.rng)
         qpos, qvel, act = self.initial_state(idx)
         sim.reset_worlds(idx, qpos, qvel, act)
         self.t[idx] = 0
