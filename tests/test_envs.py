@@ -506,6 +506,7 @@ def test_a_drawn_assist_gives_each_episode_its_own_springs():
     assist = {"scale": 0.5, "stiffness": {"pelvis_list": 2000.0, "pelvis_tz": 3000.0},
               "damping": {"pelvis_list": 100.0}, "draw": [0.0, 1.0]}
     env = make_loco_env(env_cfg("walk", 3, assist=assist), seed=0)
+    env.sim.step(np.zeros((3, env.task.model.nu)))  # no factors drawn yet: the plain scale
     env.reset()
     a = env.task.assist
     f = a.factor.copy()

@@ -71,7 +71,7 @@ class Assist:
     def apply_world(self, i: int) -> None:
         """Set the shared model's springs to world ``i``'s assist (`BatchSim.before_world`,
         just before that world steps)."""
-        s = self.scale * self.factor[i]
+        s = self.scale * (self.factor[i] if i < len(self.factor) else 1.0)  # before a reset: 1
         self.model.jnt_stiffness[self._j] = self.base[0][self._j] + s * self.stiffness[self._j]
         self.model.dof_damping[self._d] = self.base[1][self._d] + s * self.damping[self._d]
 
