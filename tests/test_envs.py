@@ -524,6 +524,10 @@ def test_a_drawn_assist_gives_each_episode_its_own_springs():
     env.task.t[:] = 30
     env.task.reset(env.sim, np.array([0]))  # a new episode in world 0 only: a new factor
     assert a.factor[0] != f[0] and (a.factor[1:] == f[1:]).all()
+    a.set_scale(0.25)  # a schedule's change reaches each world's springs
+    a.apply_world(2)
+    j = env.task.model.joint("pelvis_list").id
+    assert env.task.model.jnt_stiffness[j] == pytest.approx(0.25 * f[2] * 2000.0)
     from omegaconf import OmegaConf
 
     from loco.loop.run import eval_env_config

@@ -67,13 +67,21 @@ class Assist:
         if len(self.factor) != n:
             self.factor = np.ones(n)
         self.factor[idx] = rng.uniform(*self.draw, len(idx))
+        self._world_rows()
+
+    def _world_rows(self) -> None:
+        """Each world's stiffness and damping values on the assisted joints (computed at
+        draws and scale changes, so `apply_world` on the step path only copies)."""
+        s = self.scale * self.factor[:, None]
+        self._rows = (self.base[0][self._j] + s * self.stiffness[self._j],
+                      self.base[1][self._d] + s * self.damping[self._d])
 
     def apply_world(self, i: int) -> None:
         """Set the shared model's springs to world ``i``'s assist (`BatchSim.before_world`,
-        just before that world steps)."""
-        s = self.scale * (self.factor[i] if i < len(self.factor) else 1.0)  # before a reset: 1
-        self.model.jnt_stiffness[self._j] = self.base[0][self._j] + s * self.stiffness[self._j]
-        self.model.dof_damping[self._d] = self.base[1][self._d] + s * self.damping[self._d]
+        just before that world steps); before the first draw, the plain scale."""
+        if i < len(self.factor):
+            self.model.jnt_stiffness[self._j] = self._rows[0][i]
+            self.model.dof_damping[self._d] = self._rows[1][i]
 
     def __post_init__(self) -> None:
         self._j, self._d = np.flatnonzero(self.stiffness), np.flatnonzero(self.damping)
@@ -82,6 +90,8 @@ class Assist:
         self.scale = max(0.0, float(scale))
         self.model.jnt_stiffness[:] = self.base[0] + self.scale * self.stiffness
         self.model.dof_damping[:] = self.base[1] + self.scale * self.damping
+        if len(self.factor):
+            self._world_rows()
 
     def episodes_ended(self, lengths: np.ndarray, forward: np.ndarray | None = None) -> None:
         """Count finished episodes' lengths (control steps) and forward metres (needed with
