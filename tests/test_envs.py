@@ -299,6 +299,35 @@ def test_upright_progress_pays_metres_toward_the_target_while_upright():
         [1.0 * dt * heading[0], -0.5 * dt * heading[1], 0.0], abs=1e-6)
 
 
+def test_imitation_speed_averages_forward_speed_from_the_reset_and_gates_falls():
+    cfg = env_cfg("walk", 3, reward={"terms": {"imitation_speed": 1.0}},
+                  imitation={"speed": 1.0, "speed_tau": 0.05, "alpha_speed": 2.0})
+    task = build_task(cfg)
+    base = MujocoBatchEnv(task, seed=0)
+    base.reset()
+    assert task.speed.avg == pytest.approx(0.0, abs=1e-6)  # a standing reset: 0 m/s
+    base.sim.buf["qvel"][:, 0] = [1.0, -0.5, 1.0]  # pelvis_tx: forward, backward, forward
+    task.height0[2] = 10.0  # world 2 is "fallen" (pelvis below 0.9 of its start height)
+    s = task.state(base.sim, np.zeros((3, 22)))
+    heading = s.v_tgt[:, 0] / np.linalg.norm(s.v_tgt, axis=1)  # difficulty 1: straight ahead
+    k = task.control_dt / 0.05  # one control step of the exponential average
+    avg = k * np.array([1.0, -0.5, 1.0]) * heading
+    assert s.speed_raw == pytest.approx(avg, abs=1e-6)
+    expected = np.exp(-2.0 * (np.array([avg[0], avg[1], 0.0]) - 1.0) ** 2)
+    assert task.reward.compute(s)[:, 0] == pytest.approx(expected, abs=1e-5)
+    task.commit(s)
+    s2 = task.state(base.sim, np.zeros((3, 22)))
+    assert s2.speed_raw == pytest.approx(avg + k * (np.array([1.0, -0.5, 1.0]) * heading - avg),
+                                         abs=1e-6)
+    task.commit(s2)
+    task.reset(base.sim, np.array([1]))  # a partial reset restarts that world's average
+    assert task.speed.avg[1] == pytest.approx(0.0, abs=1e-6)
+    assert task.speed.avg[0] == pytest.approx(s2.speed_raw[0])
+    with pytest.raises(ValueError, match="speed_tau"):
+        build_task(env_cfg("walk", 1, reward={"terms": {"imitation_speed": 1.0}},
+                           imitation={"speed_tau": 0.0}))
+
+
 def test_walk_reference_init_starts_worlds_mid_gait_moving_forward():
     env = make_loco_env(env_cfg("walk", 8, reference_init=0.5, reference_init_speed=1.1,
                                 reference_init_plant=False), seed=3)

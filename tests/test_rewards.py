@@ -81,6 +81,13 @@ def test_upright_progress_reads_the_task_state():
     assert TERMS["upright_progress"](s).tolist() == [0.012, -0.003]
 
 
+def test_imitation_speed_peaks_at_the_reference_speed_and_is_bounded():
+    s = S(speed_avg=np.array([1.2, 0.0, 3.0, 1.0]), speed_ref=1.2, alpha_speed=4.0)
+    out = TERMS["imitation_speed"](s)
+    assert out.tolist() == pytest.approx(np.exp(-4.0 * np.array([0, 1.44, 3.24, 0.04])))
+    assert out[0] == 1.0 and out[1] < 0.01  # walking at the reference pays 1, standing ~0
+
+
 def test_imu_terms_absolute_deviation_wrapped():
     s = S(imu_rpy=a([0.1, -0.2, 3.1]), imu_ref_rpy=a([0.3, 0.2, -3.1]))
     assert TERMS["imu_roll"](s)[0] == pytest.approx(-0.2)

@@ -5,7 +5,9 @@ L = (x_obs - x_ref)^2, summed over joints, for positions and for velocities. Goa
 (Eq. 3.2): distance travelled plus alive; Eq. 3.4 weights them 0.6 / 0.4 (config).
 State attributes: ``imit_q``, ``imit_q_ref``, ``imit_qd``, ``imit_qd_ref`` [N, J],
 ``imit_alpha_pos``, ``imit_alpha_vel`` (floats), ``pelvis_dx`` [N] (forward displacement of
-the pelvis during the step, m).
+the pelvis during the step, m); for ``imitation_speed`` ``speed_avg`` [N] (the pelvis
+forward speed averaged over the last ``speed_tau`` s, m/s, 0 unless upright),
+``speed_ref`` and ``alpha_speed`` (floats).
 """
 
 from __future__ import annotations
@@ -31,3 +33,11 @@ def imitation_vel(s) -> np.ndarray:
 def distance(s) -> np.ndarray:
     """Reward_distance: forward pelvis displacement in this step, m (Eq. 3.2)."""
     return np.asarray(s.pelvis_dx, dtype=float)
+
+
+@term("imitation_speed")
+def imitation_speed(s) -> np.ndarray:
+    """exp(-alpha_speed (v_avg - v_ref)^2): the reference cycle's forward speed, tracked like
+    a joint of Eq. 3.3 (not in paper 002). Bounded, so a forward fall (a brief burst of
+    speed, then 0 once the pelvis drops) pays little, and stepping in place pays ~0."""
+    return np.exp(-s.alpha_speed * (s.speed_avg - s.speed_ref) ** 2)

@@ -14,7 +14,9 @@ velocity, target velocity at the pelvis), head/feet positions relative to the pe
 time (Eq. 10), and for ``step_advance`` the forward advance of a foot at its touchdown since its
 previous one (``step_advance``, [N]; paid while the pelvis is above ``step_upright`` of
 its height at reset), and for ``upright_progress`` the metres the pelvis moved along the
-target direction in this step, under the same upright gate. The IMU reference is read from
+target direction in this step, under the same upright gate, and for ``imitation_speed``
+(`loco.rewards.imitation`) that speed averaged over ``imitation.speed_tau`` s
+(`SpeedAverage`), 0 while the pelvis is below the gate. The IMU reference is read from
 ``imu_reference_array`` ([T, 3] roll, pitch, yaw, rad, at 100 Hz) when given, else
 ``loco.data.reference.load_imu_reference(imu_reference)``; it is only loaded when an
 ``imu_*`` term is in the reward.
@@ -90,6 +92,7 @@ class WalkTask(Task):
         m = self.model
         self.stepping = "step_advance" in self.reward.names
         self.progress = "upright_progress" in self.reward.names
+        self.speed = SpeedAverage(cfg, n) if "imitation_speed" in self.reward.names else None
         # gather xpos only if needed
         self.positions = self.stepping or "crossing_legs" in self.reward.names
         if self.positions:
@@ -164,6 +167,9 @@ class WalkTask(Task):
         self.acc_t[idx], self.acc_v[idx], self.acc_e[idx] = 0.0, 0.0, 0.0
         self.height0[idx] = q["pelvis"][idx, 0]
         self.x0[idx] = self._pose(q)[idx, 0]
+        if self.speed is not None:  # the average starts at the reset state's speed
+            v_tgt = self.field.at(self._pose(q)[:, None, :2])[idx, 0]
+            self.speed.avg[idx] = np.einsum("ni,ni->n", _v_body(q)[idx], _heading(v_tgt))
         self.prev_angles[idx] = leg_joint_angles(q)[idx]
         if self.stepping:
             self.touch_xy[idx] = self._feet_xy(sim.buf["xpos"])[idx]
@@ -192,8 +198,7 @@ class WalkTask(Task):
         q = self.l2m.compute(sim.buf)
         dt = self.control_dt
         pose = self._pose(q)
-        rv = q["root_v"]
-        v_body = np.stack([rv[:, 0], -rv[:, 2]], 1)
+        v_body = _v_body(q)
         v_tgt = self.field.at(pose[:, None, :2])[:, 0]
         contact = np.stack([q["grf_r"][:, 2], q["grf_l"][:, 2]], 1) > CONTACT
         touchdown = contact & ~self.contact  # [N, 2 (right, left)]
@@ -217,6 +222,9 @@ class WalkTask(Task):
                                                      q["pelvis"][:, 0])
         if self.tracker is not None:  # imitation inputs (paper 002 Eq. 3.3) and the phase
             rel |= self.tracker.state(sim.buf, self.t)
+        if self.speed is not None:  # forward speed, averaged (`imitation_speed`)
+            v_fwd = np.einsum("ni,ni->n", v_body, _heading(v_tgt))
+            rel |= self.speed.state(v_fwd, self._upright(q["pelvis"][:, 0]), dt)
         if self.progress:  # metres moved along the target direction this step, if upright
             rel["upright_progress"] = (np.einsum("ni,ni->n", v_body, _heading(v_tgt)) * dt
                                        * self._upright(q["pelvis"][:, 0]))
@@ -251,6 +259,38 @@ class WalkTask(Task):
         if self.stepping:
             self.touch_xy = np.where(s.touchdown[..., None], s.feet_xy, self.touch_xy)
         self.contact = s.contact
+        if self.speed is not None:
+            self.speed.avg = s.speed_raw
+
+
+class SpeedAverage:
+    """Pelvis forward speed, exponentially averaged over ``imitation.speed_tau`` s (default
+    0.5, about half the reference gait period, so a step's speed swing averages out), and
+    its target ``imitation.speed`` (default 1.242 m/s: the cycle mean of ``pelvis_vel_X`` in the
+    reference gait cycle, `assets/reference/SOURCES.md`) for the ``imitation_speed`` term."""
+
+    def __init__(self, cfg: Mapping[str, Any], n: int) -> None:
+        imit = dict(cfg.get("imitation") or {})
+        self.ref = float(imit.get("speed", 1.242))
+        self.tau = float(imit.get("speed_tau", 0.5))
+        self.alpha = float(imit.get("alpha_speed", 4.0))
+        if not self.tau > 0 or not self.alpha > 0:
+            raise ValueError(f"env.imitation.speed_tau={self.tau}, alpha_speed={self.alpha}: "
+                             "both must be positive (s, and (s/m)^2)")
+        self.avg = np.zeros(n)
+
+    def state(self, v_fwd: np.ndarray, upright: np.ndarray, dt: float) -> dict[str, Any]:
+        """The updated average (``speed_raw``, kept by `commit`) and the term's inputs; the
+        paid average is 0 while the pelvis is below the upright gate."""
+        raw = self.avg + min(dt / self.tau, 1.0) * (v_fwd - self.avg)
+        return dict(speed_raw=raw, speed_avg=np.where(upright, raw, 0.0),
+                    speed_ref=self.ref, alpha_speed=self.alpha)
+
+
+def _v_body(q: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Pelvis horizontal velocity [N, 2] (x forward, y left) from the L2M state."""
+    rv = q["root_v"]
+    return np.stack([rv[:, 0], -rv[:, 2]], 1)
 
 
 def _heading(v_tgt: np.ndarray) -> np.ndarray:
