@@ -86,7 +86,7 @@ def main() -> None:
              + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
              "| checkpoint | assist | springs | mean s | walked 10 s | past 5 m | best m |",
              "|---|---|---|---|---|---|---|"]
-    lines += [f"| {r.checkpoint} | {r.assist:.2f} | {r.springs} | {r.mean_s:.2f} | "
+    lines += [f"| {r.checkpoint} | {r.assist:g} | {r.springs} | {r.mean_s:.2f} | "
               f"{r.walked_10s} | {r.past_5m} | {r.best_m:.2f} |" for r in df.itertuples()]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
