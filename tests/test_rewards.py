@@ -86,6 +86,8 @@ def test_imitation_speed_peaks_at_the_reference_speed_and_is_bounded():
     out = TERMS["imitation_speed"](s)
     assert out.tolist() == pytest.approx(np.exp(-4.0 * np.array([0, 1.44, 3.24, 0.04])))
     assert out[0] == 1.0 and out[1] < 0.01  # walking at the reference pays 1, standing ~0
+    with pytest.raises(KeyError, match="only the Walk tasks"):
+        TERMS["imitation_speed"](S(imit_q=np.zeros((2, 6))))  # a task without the average
 
 
 def test_imu_terms_absolute_deviation_wrapped():

@@ -40,4 +40,8 @@ def imitation_speed(s) -> np.ndarray:
     """exp(-alpha_speed (v_avg - v_ref)^2): the reference cycle's forward speed, tracked like
     a joint of Eq. 3.3 (not in paper 002). Bounded, so a forward fall (a brief burst of
     speed, then 0 once the pelvis drops) pays little, and stepping in place pays ~0."""
+    if not hasattr(s, "speed_avg"):
+        raise KeyError("reward term imitation_speed needs the averaged pelvis speed, which "
+                       "only the Walk tasks (env=walk, walk_planar, ...) provide; drop the term "
+                       "from env.reward.terms for this task")
     return np.exp(-s.alpha_speed * (s.speed_avg - s.speed_ref) ** 2)
