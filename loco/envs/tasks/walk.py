@@ -222,12 +222,13 @@ class WalkTask(Task):
                                                      q["pelvis"][:, 0])
         if self.tracker is not None:  # imitation inputs (paper 002 Eq. 3.3) and the phase
             rel |= self.tracker.state(sim.buf, self.t)
-        if self.speed is not None:  # forward speed, averaged (`imitation_speed`)
+        if self.speed is not None or self.progress:  # pelvis speed toward the target
             v_fwd = np.einsum("ni,ni->n", v_body, _heading(v_tgt))
-            rel |= self.speed.state(v_fwd, self._upright(q["pelvis"][:, 0]), dt)
+            upright = self._upright(q["pelvis"][:, 0])
+        if self.speed is not None:  # averaged (`imitation_speed`)
+            rel |= self.speed.state(v_fwd, upright, dt)
         if self.progress:  # metres moved along the target direction this step, if upright
-            rel["upright_progress"] = (np.einsum("ni,ni->n", v_body, _heading(v_tgt)) * dt
-                                       * self._upright(q["pelvis"][:, 0]))
+            rel["upright_progress"] = v_fwd * dt * upright
         return SimpleNamespace(
             n=self.n, q=q, pose=pose, action=action, v_body=v_body, v_tgt=v_tgt,
             v_tgt_field=self.field.local(pose), contact=contact, touchdown=touchdown,
