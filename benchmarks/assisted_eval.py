@@ -2,7 +2,8 @@
 
 For each checkpoint and each scale (0: the unassisted body), `--episodes` deterministic
 episodes of up to 10 s from mid-gait starts (or `--start standphase`: the standing keyframe
-at rest, the imitation clock at a random phase) in the run's evaluation env with
+at rest, the imitation clock at a random phase; `--start midgait_pelvis`: mid-gait with the
+pelvis oriented as measured, `env.reference_init_pelvis`) in the run's evaluation env with
 `env.assist.scale` set (its `adapt` schedule dropped): mean duration, how many walk 10 s,
 how many pass 5 m forward, the longest distance. Writes `benchmarks/results/<name>.csv`
 and `.md`; rollouts are kept in `<run>/rollouts/` and reused. Each `--without j1,j2`
@@ -24,6 +25,9 @@ import walk_survival as ws
 from walk_imitation import STARTS
 
 OUT = ws.OUT
+WORDS = {"midgait": "mid-gait starts",
+         "midgait_pelvis": "mid-gait starts with the pelvis oriented as measured",
+         "standphase": "standing (keyframe at rest, imitation clock at a random phase)"}
 
 
 def main() -> None:
@@ -37,7 +41,8 @@ def main() -> None:
     parser.add_argument("--checkpoints", required=True, help="comma-separated, e.g. best")
     parser.add_argument("--scales", default="0,0.1,0.2")
     parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--start", default="midgait", choices=["midgait", "standphase"])
+    parser.add_argument("--start", default="midgait",
+                        choices=sorted(WORDS))
     parser.add_argument("--name", default="assisted_eval")
     parser.add_argument("--without", action="append", default=[],
                         help="comma-separated joints whose springs a variant removes")
@@ -81,9 +86,7 @@ def main() -> None:
              f"{args.episodes} --start {args.start} --name {args.name}"
              + "".join(f" --without {w}" for w in args.without) + "`.", "",
              f"{args.episodes} deterministic episodes (10 s limit) from "
-             + ("mid-gait starts" if args.start == "midgait" else
-                "standing (keyframe at rest, imitation clock at a random phase)")
-             + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
+             + WORDS[args.start] + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
              "| checkpoint | assist | springs | mean s | walked 10 s | past 5 m | best m |",
              "|---|---|---|---|---|---|---|"]
     lines += [f"| {r.checkpoint} | {r.assist:g} | {r.springs} | {r.mean_s:.2f} | "

@@ -49,7 +49,11 @@ STARTS = {"standing": {"reference_init": 0.0},
                       "reference_init_blend": 1.0},
           "rest": {"reference_init": 1.0, "reference_init_vel_scale": 0.0,
                    "reference_init_blend": 1.0},
-          "standphase": {"reference_init": 1.0, "reference_init_blend": 0.0}}
+          "standphase": {"reference_init": 1.0, "reference_init_blend": 0.0},
+          # mid-gait with the pelvis oriented as measured (`env.reference_init_pelvis`; the
+          # run's own setting under "midgait"), to measure runs trained before it existed
+          "midgait_pelvis": {"reference_init": 1.0, "reference_init_vel_scale": 1.0,
+                             "reference_init_blend": 1.0, "reference_init_pelvis": True}}
 EXTRA = ("rest", "standphase")  # eval starts that get their own rollouts and columns
 
 

@@ -401,6 +401,51 @@ def test_reference_init_vel_scale_starts_at_rest_or_slower():
                                   reference_init_vel_scale=bad), seed=0)
 
 
+def test_reference_init_pelvis_orients_the_pelvis_as_measured():
+    """reference_init_pelvis puts the pelvis IMU at the measured roll/pitch/yaw of the start
+    phase, turning at the measured rates, before the stance foot is planted; on the 3D body
+    the pelvis then moves sideways at about the measured speeds (within 0.38 m/s in the
+    source; a level pelvis is thrown sideways at up to 1.1 m/s). On the planar twin only the
+    pitch can follow; at blend 0 the start stays the standing keyframe."""
+    from loco.data.cycle import interp_phase
+
+    lateral = {}
+    for pelvis in (False, True):
+        env = make_loco_env(env_cfg("walk", 40, reference_init=1.0,
+                                    reference_init_pelvis=pelvis), seed=3)
+        env.reset()
+        rs, buf = env.task.ref_start, env.sim.buf
+        lateral[pelvis] = np.abs(buf["qvel"][:, env.task.l2m.root_v[2]])
+    ref, rates = (interp_phase(a, env.task.start_phase) for a in rs.pelvis)
+    for w in range(40):
+        q, v = buf["qpos"][w], buf["qvel"][w]
+        np.testing.assert_allclose(rs.imu_rpy(q), ref[w], atol=1e-6)
+        turned = (rs.imu_rpy(q + 1e-6 * v) - rs.imu_rpy(q)) / 1e-6  # hinge qpos == qvel
+        np.testing.assert_allclose(turned, rates[w], atol=1e-3)
+        np.testing.assert_allclose(rs.foot_velocity(q, v), 0.0, atol=1e-6)  # planted
+    assert np.abs(ref).max() > 0.05 and np.abs(rates).max() > 0.3  # it moved
+    assert lateral[False].max() > 0.9 and lateral[True].max() < 0.8
+    assert np.sqrt((lateral[True] ** 2).mean()) < 0.6 * np.sqrt((lateral[False] ** 2).mean())
+    planar = make_loco_env(env_cfg("walk_planar", 10, reference_init=1.0,
+                                   reference_init_pelvis=True), seed=3)
+    planar.reset()
+    prs = planar.task.ref_start
+    pitch = interp_phase(prs.pelvis[0], planar.task.start_phase)[:, 1]
+    got = np.array([prs.imu_rpy(q) for q in planar.sim.buf["qpos"]])
+    np.testing.assert_allclose(got[:, 1], pitch, atol=1e-6)
+    np.testing.assert_allclose(got[:, [0, 2]], 0.0, atol=1e-9)
+    still = make_loco_env(env_cfg("walk", 4, reference_init=1.0, reference_init_blend=0.0,
+                                  reference_init_pelvis=True), seed=3)
+    still.reset()
+    stand = make_loco_env(env_cfg("walk", 4), seed=3)
+    stand.reset()
+    np.testing.assert_allclose(still.sim.buf["qpos"], stand.sim.buf["qpos"], atol=1e-9)
+    np.testing.assert_allclose(still.sim.buf["qvel"], 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="fewer than the gait cycle"):
+        make_loco_env(env_cfg("walk", 1, reference_init=1.0, reference_init_pelvis=True,
+                              imu_reference_array=[[0.0, 0.0, 0.0]] * 5), seed=0)
+
+
 def test_reference_init_blend_goes_from_the_standing_pose_to_the_reference():
     """reference_init_blend b puts the joints b of the way from the standing keyframe to
     the reference pose with b times its velocities: 0 is the standing start (the clock at
@@ -693,6 +738,24 @@ def test_imu_terms_read_a_reference_from_the_config():
     assert t["imu_roll"] == pytest.approx(-0.1, abs=0.02)
     assert t["imu_pitch"] == pytest.approx(-0.05, abs=0.02)
     assert t["crossing_legs"] <= 0.0
+
+
+def test_imu_reference_follows_the_gait_clock_when_imitating():
+    """With a gait clock (imitation terms or the observed phase) the IMU terms read the
+    measured cycle at each world's phase, so a mid-gait start compares its pelvis with the
+    reference at its own start phase, not with the trace's first rows."""
+    ref = 0.1 * np.sin(2 * np.pi * np.arange(110) / 110)
+    arr = np.stack([ref, 0 * ref, 0 * ref], 1).tolist()
+    terms = {"stand_alive": 1.0, "imitation_pos": 1.0, "imu_roll": 1.0}
+    env = make_loco_env(env_cfg("walk", 6, imu_reference_array=arr, reference_init=1.0,
+                                reference_init_blend=0.0, reward={"terms": terms}), seed=2)
+    td = env.reset()
+    td["action"] = torch.zeros(6, 22)
+    nxt = env.step(td)["next"]
+    roll = nxt["reward_terms"][:, env.reward_term_names.index("imu_roll")].numpy()
+    phase = env.task.tracker.phase_at(np.ones(6))  # after one step, standing level
+    assert np.ptp(phase) > 0.3
+    np.testing.assert_allclose(roll, -np.abs(0.1 * np.sin(2 * np.pi * phase)), atol=0.01)
 
 
 def test_stand_terms_on_walk_equal_the_stand_task_on_the_same_states():

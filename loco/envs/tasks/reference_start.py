@@ -14,7 +14,12 @@ reference pose (a staggered stance at double support), for a curriculum from mid
 starts down to gait initiation. ``reference_init_blend`` (likewise; default 1) is the
 fraction of the way from the standing keyframe's joint angles to the reference pose, the
 velocities scaled with it: 0 is a standing start whose imitation clock begins at the drawn
-phase. Used by the
+phase. ``reference_init_pelvis: true`` also sets the pelvis orientation and its rates from
+the measured pelvis IMU cycle (`loco.envs.tasks.imu`, the same trace as the joints, phase 0
+at left heel strike) before the stance foot is planted. Without it the pelvis stays level
+while the reference's hip adduction swings the legs, and on the 3D body the plant throws the
+pelvis sideways at up to 1.1 m/s (measured: within 0.38 m/s) and forward at up to 2 m/s;
+with it, within 0.65 and 1.8 m/s (session 19). Used by the
 AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
 (mid-gait starts for paper 000's agent; not in that paper).
 """
@@ -27,8 +32,10 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from loco.data.cycle import interp_phase, periodic_derivative
 from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
+from loco.envs.tasks.imu import load_imu_reference, quat_to_rpy
 
 
 class _InlineGait:
@@ -73,6 +80,20 @@ def _scale_range(value: Any, key: str) -> tuple[float, float]:
     return lo, hi
 
 
+def pelvis_cycle(cfg: Mapping[str, Any], n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pelvis roll, pitch, yaw [n, 3] over one gait cycle of ``n`` control steps and their
+    rates (rad/s), from the IMU reference (the cycle repeated from left heel strike)."""
+    ref = load_imu_reference(cfg)
+    if len(ref) < n:
+        raise ValueError(f"env.reference_init_pelvis: the IMU reference has {len(ref)} rows, "
+                         f"fewer than the gait cycle's {n}; give a trace of at least one cycle")
+    if len(ref) >= 2 * n and not np.allclose(ref[n:2 * n], ref[:n], atol=1e-6):
+        raise ValueError("env.reference_init_pelvis: the IMU reference does not repeat with "
+                         f"the gait cycle's period ({n} steps); it must be the same cycle")
+    rpy = ref[:n]
+    return rpy, periodic_derivative(rpy, float(cfg.get("control_dt", 0.01)))
+
+
 def _draw(rng: np.random.Generator, bounds: tuple[float, float], n: int) -> np.ndarray:
     """n draws from [lo, hi]; none from the generator when lo == hi (the default's stream)."""
     lo, hi = bounds
@@ -112,6 +133,17 @@ class ReferenceStart:
         self.q_adr = np.array([model.joint(j).qposadr[0] for j in shared], int)
         self.v_adr = np.array([model.joint(j).dofadr[0] for j in shared], int)
         self._scratch = mujoco.MjData(model)
+        self.pelvis = None
+        if cfg.get("reference_init_pelvis", False):
+            self.pelvis = pelvis_cycle(cfg, len(self.gait.positions))
+            hinges = [j for j in body.root_joints
+                      if model.joint(j).type[0] == mujoco.mjtJoint.mjJNT_HINGE]
+            if not hinges or body.imu_site < 0:
+                raise KeyError(f"env.reference_init_pelvis needs hinge root joints and an IMU "
+                               f"site; body {body.name} has root joints {body.root_joints}")
+            self.hinge_q = np.array([model.joint(j).qposadr[0] for j in hinges], int)
+            self.hinge_v = np.array([model.joint(j).dofadr[0] for j in hinges], int)
+            self.imu_site = body.imu_site
         self._geoms = np.flatnonzero((model.geom_bodyid != 0)
                                      & ((model.geom_contype | model.geom_conaffinity) != 0))
 
@@ -142,25 +174,64 @@ class ReferenceStart:
             qpos[i, self.q_adr] = (pos[r, self.cols] if blend[r] == 1.0 else qpos[i, self.q_adr]
                                    + blend[r] * (pos[r, self.cols] - qpos[i, self.q_adr]))
             qvel[i, self.v_adr] = scale[r] * vel[r, self.cols]
+            if self.pelvis is not None:
+                self._orient_pelvis(qpos[i], qvel[i], (phase[r] + phase0) % 1.0,
+                                    blend[r], scale[r])
             qvel[i, vx] = scale[r] * self.speed
             qpos[i, ty] += clearance - self._lowest(qpos[i])
             if self.plant:
                 qvel[i, self.slide_v] -= self.foot_velocity(qpos[i], qvel[i])
         return rows, phase
 
+    def imu_rpy(self, qpos: np.ndarray) -> np.ndarray:
+        """The IMU's roll, pitch, yaw [3] at ``qpos`` (as the Walk task reads them)."""
+        d = self._scratch
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(self.model, d)
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, d.site_xmat[self.imu_site])
+        return quat_to_rpy(quat[None])[0]
+
+    def _orient_pelvis(self, qpos: np.ndarray, qvel: np.ndarray, phase: float,
+                       blend: float, scale: float) -> None:
+        """Pelvis hinges to the reference IMU angles at ``phase`` (least squares over the
+        hinges the body has: pitch alone on the planar twin), rates to its rates (a few
+        Gauss-Newton steps on the numerical Jacobian; the angles are small)."""
+        ref, ref_rates = (interp_phase(a, np.array(phase)) for a in self.pelvis)
+        start = self.imu_rpy(qpos)
+        target = start + blend * (ref - start)
+        jac = np.zeros((3, len(self.hinge_q)))
+        for _ in range(3):
+            now = self.imu_rpy(qpos)
+            for c, a in enumerate(self.hinge_q):
+                q = qpos.copy()
+                q[a] += 1e-6
+                jac[:, c] = (self.imu_rpy(q) - now) / 1e-6
+            qpos[self.hinge_q] += np.linalg.lstsq(jac, target - now, rcond=None)[0]
+        qvel[self.hinge_v] = scale * np.linalg.lstsq(jac, ref_rates, rcond=None)[0]
+
     def foot_velocity(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        """Velocity of the lowest foot contact geom along each root slide axis: subtracted
-        from the slides' velocities, it leaves that foot at rest (the slides translate the
-        whole body)."""
+        """Velocity of the stance foot's lowest contact geom along each root slide axis:
+        subtracted from the slides' velocities, it leaves that foot at rest (the slides
+        translate the whole body). The stance foot is the lowest foot geom among those that
+        move backward relative to the pelvis (a stance foot does; a swing foot that dips
+        lower, as it can once the pelvis is tilted, moves forward), the lowest of all if
+        none does."""
         d = self._scratch
         d.qpos[:], d.qvel[:] = qpos, qvel
         mujoco.mj_kinematics(self.model, d)
         mujoco.mj_comPos(self.model, d)
         mujoco.mj_comVel(self.model, d)
-        g = self.feet[np.argmin(d.geom_xpos[self.feet, 2] - self.model.geom_rbound[self.feet])]
         v6 = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_GEOM, int(g), v6, 0)
-        return d.xaxis[self.slide_jnt] @ v6[3:]
+        vel = np.zeros((len(self.feet), len(self.slide_jnt)))
+        for k, g in enumerate(self.feet):
+            mujoco.mj_objectVelocity(self.model, d, mujoco.mjtObj.mjOBJ_GEOM, int(g), v6, 0)
+            vel[k] = d.xaxis[self.slide_jnt] @ v6[3:]
+        height = d.geom_xpos[self.feet, 2] - self.model.geom_rbound[self.feet]
+        backward = vel[:, 0] - qvel[self.slide_v[0]] < 0.0  # the first slide is forward
+        if backward.any():
+            height = np.where(backward, height, np.inf)
+        return vel[np.argmin(height)]
 
 
 SAGITTAL = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r",

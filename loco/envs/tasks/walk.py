@@ -19,7 +19,10 @@ target direction in this step, under the same upright gate, and for ``imitation_
 (`SpeedAverage`), 0 while the pelvis is below the gate. The IMU reference is read from
 ``imu_reference_array`` ([T, 3] roll, pitch, yaw, rad, at 100 Hz) when given, else
 ``loco.data.reference.load_imu_reference(imu_reference)``; it is only loaded when an
-``imu_*`` term is in the reward.
+``imu_*`` term is in the reward. It is read at each world's time from its start (held at
+its last row), or, when the task has a gait clock (imitation terms or ``observe_phase``),
+as the measured cycle at each world's phase, so that a mid-gait start is compared with the
+pelvis at its own start phase.
 
 ``+env.reference_init=p`` starts a reset world mid-gait with probability p (reference state
 initialisation, `loco.envs.tasks.reference_start`: the stance foot planted, or with
@@ -41,46 +44,22 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from loco.data.cycle import interp_phase
 from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
-from loco.envs.tasks.reference_start import GaitTracker, ReferenceStart, load_gait
+from loco.envs.tasks.imu import load_imu_reference, quat_to_rpy  # noqa: F401 (re-exported)
+from loco.envs.tasks.reference_start import (
+    GaitTracker,
+    ReferenceStart,
+    load_gait,
+    pelvis_cycle,
+)
 from loco.envs.tasks.stand import leg_joint_angles, posture
 from loco.envs.vtgt import VTgtField
 
 CONTACT = 0.05  # fraction of body weight that counts as foot contact (osim-rl)
-
-
-def quat_to_rpy(q: np.ndarray) -> np.ndarray:
-    """Roll (x), pitch (y), yaw (z) [N, 3] of unit quaternions [N, 4] (w, x, y, z), ZYX order."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], 1)
-
-
-def load_imu_reference(cfg: Mapping[str, Any]) -> np.ndarray:
-    """[T, 3] roll, pitch, yaw (rad, 100 Hz) from the config (see module docs)."""
-    arr = cfg.get("imu_reference_array")
-    if arr is not None:
-        ref = np.asarray(arr, dtype=float)
-    else:
-        try:
-            from loco.data.reference import load_imu_reference as load
-        except ImportError as e:
-            raise ImportError(
-                "the imu_* reward terms need a reference: loco.data is not available "
-                f"({e}); set env.imu_reference_array or drop the imu terms"
-            ) from e
-        r = load(cfg.get("imu_reference"))
-        if abs(float(r.dt) - float(cfg.get("control_dt", 0.01))) > 1e-9:
-            raise ValueError(f"IMU reference dt={r.dt} differs from the control step")
-        ref = np.stack([np.asarray(r.roll), np.asarray(r.pitch), np.asarray(r.yaw)], 1)
-    if ref.ndim != 2 or ref.shape[1] != 3 or len(ref) == 0 or not np.isfinite(ref).all():
-        raise ValueError(f"IMU reference must be a finite [T, 3] array, got shape {ref.shape}")
-    return ref
 
 
 class WalkTask(Task):
@@ -131,6 +110,10 @@ class WalkTask(Task):
         self.start_phase = np.full(n, np.nan)  # reference phase of a mid-gait start, else NaN
         self.tracker = (GaitTracker(cfg, gait, m, body, self.control_dt, n)
                         if self.imitating or observe_phase else None)
+        # with a gait clock the IMU reference is the measured cycle read at each world's phase
+        # (mid-gait starts begin at theirs), else the trace from its start, held at its end
+        self.imu_cycle = (pelvis_cycle(cfg, len(gait.positions))[0]
+                          if imu_terms and self.tracker is not None else None)
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
             "r_leg": (44, lambda s: s.q["r_leg"]),
@@ -212,7 +195,9 @@ class WalkTask(Task):
         else:
             rel = {}
         quat = sim.buf["sensordata"][:, self.quat_adr:self.quat_adr + 4]
-        t_ref = np.minimum(self.t, len(self.imu_ref) - 1)
+        imu_ref = (self.imu_ref[np.minimum(self.t, len(self.imu_ref) - 1)]
+                   if self.imu_cycle is None
+                   else interp_phase(self.imu_cycle, self.tracker.phase_at(self.t)))
         if self.posture:
             rel |= posture(q, self.height0, self.prev_angles)
             rel.pop("activation")
@@ -236,7 +221,7 @@ class WalkTask(Task):
             step_duration=self.acc_t + dt, step_del_v=self.acc_v + (v_body - v_tgt) * dt,
             step_effort=self.acc_e + (q["activation"] ** 2).sum(1) * dt,
             activation=q["activation"], imu_rpy=quat_to_rpy(quat),
-            imu_ref_rpy=self.imu_ref[t_ref], **rel,
+            imu_ref_rpy=imu_ref, **rel,
         )
 
     def fell(self, s: SimpleNamespace) -> np.ndarray:
