@@ -7,21 +7,24 @@ pelvis oriented as measured, `env.reference_init_pelvis`) in the run's evaluatio
 `env.assist.scale` set (its `adapt` schedule dropped): mean duration, how many walk 10 s,
 how many pass 5 m forward, the longest distance. Writes `benchmarks/results/<name>.csv`
 and `.md`; rollouts are kept in `<run>/rollouts/` and reused. Each `--without j1,j2`
-adds rows with those joints' springs and dampers removed (which springs the policy leans on).
+adds rows with those joints' springs and dampers removed (which springs the policy leans on);
+each `--set KEY=VALUE` changes that env key in every episode (e.g. `mjcf=` another scene).
 
     python benchmarks/assisted_eval.py <run dir> --checkpoints frames_000100000,best
         [--scales 0,0.1,0.2] [--episodes 10] [--start midgait|standphase] [--name NAME]
-        [--without pelvis_tz,pelvis_list,pelvis_rotation ...]
+        [--without pelvis_tz,pelvis_list,pelvis_rotation ...] [--set KEY=VALUE ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import platform
 from pathlib import Path
 
 import pandas as pd
 import walk_survival as ws
+import yaml
 from walk_imitation import STARTS
 
 OUT = ws.OUT
@@ -46,7 +49,13 @@ def main() -> None:
     parser.add_argument("--name", default="assisted_eval")
     parser.add_argument("--without", action="append", default=[],
                         help="comma-separated joints whose springs a variant removes")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="env key changed for every episode (YAML value), e.g. mjcf=x.xml")
     args = parser.parse_args()
+    changed = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
+    # rollouts under changed env keys get their own files
+    set_tag = ("_set" + hashlib.sha1(repr(sorted(changed.items())).encode()).hexdigest()[:8]
+               if changed else "")
     run = Path(args.run)
     cfg = OmegaConf.load(run / "config.yaml")
     assist = OmegaConf.to_container(cfg.env.get("assist") or {}, resolve=True)
@@ -65,11 +74,13 @@ def main() -> None:
                     kind: {j: v for j, v in (assist.get(kind) or {}).items() if j not in drop}
                     for kind in ("stiffness", "damping")}}
                 tag = "" if not drop else "_without_" + "_".join(sorted(drop))
-                path = rollout_path(run, f"{args.start}{args.episodes}_assist{scale:.3f}{tag}_{ck}")
+                path = rollout_path(run, f"{args.start}{args.episodes}_assist{scale:.3f}{tag}"
+                                         f"{set_tag}_{ck}")
                 if not path.is_file():
                     record_rollout(run, name=path.stem, episodes=args.episodes, checkpoint=ck,
                                    max_steps=1000,
-                                   env_overrides={**STARTS[args.start], "assist": springs})
+                                   env_overrides={**STARTS[args.start], **changed,
+                                                  "assist": springs})
                 r = load_rollout(path)
                 t = pd.concat([gait.path_table({ck: r}, episode=i)
                                for i in range(args.episodes)])
@@ -84,7 +95,8 @@ def main() -> None:
              f"Machine: {platform.machine()}. Command: `python benchmarks/assisted_eval.py "
              f"{args.run} --checkpoints {args.checkpoints} --scales {args.scales} --episodes "
              f"{args.episodes} --start {args.start} --name {args.name}"
-             + "".join(f" --without {w}" for w in args.without) + "`.", "",
+             + "".join(f" --without {w}" for w in args.without)
+             + "".join(f" --set {kv}" for kv in args.set) + "`.", "",
              f"{args.episodes} deterministic episodes (10 s limit) from "
              + WORDS[args.start] + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
              "| checkpoint | assist | springs | mean s | walked 10 s | past 5 m | best m |",
