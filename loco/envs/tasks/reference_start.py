@@ -19,7 +19,7 @@ the measured pelvis IMU cycle (`loco.envs.tasks.imu`, the same trace as the join
 at left heel strike) before the stance foot is planted. Without it the pelvis stays level
 while the reference's hip adduction swings the legs, and on the 3D body the plant throws the
 pelvis sideways at up to 1.1 m/s (measured: within 0.38 m/s) and forward at up to 2 m/s;
-with it, within 0.65 and 1.8 m/s (session 19). Used by the
+with it, within 0.75 and 1.8 m/s (session 19). Used by the
 AmputeeWalk task (paper 002, against its standing-start local optimum) and the Walk task
 (mid-gait starts for paper 000's agent; not in that paper).
 """
@@ -85,11 +85,12 @@ def pelvis_cycle(cfg: Mapping[str, Any], n: int) -> tuple[np.ndarray, np.ndarray
     rates (rad/s), from the IMU reference (the cycle repeated from left heel strike)."""
     ref = load_imu_reference(cfg)
     if len(ref) < n:
-        raise ValueError(f"env.reference_init_pelvis: the IMU reference has {len(ref)} rows, "
-                         f"fewer than the gait cycle's {n}; give a trace of at least one cycle")
+        raise ValueError(f"the IMU reference has {len(ref)} rows, fewer than the gait cycle's "
+                         f"{n} (reference_init_pelvis, and imu_* terms with a gait clock, read "
+                         "one cycle of it); give a trace of at least one cycle")
     if len(ref) >= 2 * n and not np.allclose(ref[n:2 * n], ref[:n], atol=1e-6):
-        raise ValueError("env.reference_init_pelvis: the IMU reference does not repeat with "
-                         f"the gait cycle's period ({n} steps); it must be the same cycle")
+        raise ValueError("the IMU reference does not repeat with the gait cycle's period "
+                         f"({n} steps); it must be the same measured cycle as the gait")
     rpy = ref[:n]
     return rpy, periodic_derivative(rpy, float(cfg.get("control_dt", 0.01)))
 
