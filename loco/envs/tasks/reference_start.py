@@ -80,10 +80,10 @@ def _scale_range(value: Any, key: str) -> tuple[float, float]:
     return lo, hi
 
 
-def pelvis_cycle(cfg: Mapping[str, Any], n: int) -> tuple[np.ndarray, np.ndarray]:
+def pelvis_cycle(ref: np.ndarray, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Pelvis roll, pitch, yaw [n, 3] over one gait cycle of ``n`` control steps and their
-    rates (rad/s), from the IMU reference (the cycle repeated from left heel strike)."""
-    ref = load_imu_reference(cfg)
+    rates (rad/s), from the IMU reference ``ref`` [T, 3] (the cycle repeated from left heel
+    strike, `loco.envs.tasks.imu.load_imu_reference`)."""
     if len(ref) < n:
         raise ValueError(f"the IMU reference has {len(ref)} rows, fewer than the gait cycle's "
                          f"{n} (reference_init_pelvis, and imu_* terms with a gait clock, read "
@@ -92,7 +92,7 @@ def pelvis_cycle(cfg: Mapping[str, Any], n: int) -> tuple[np.ndarray, np.ndarray
         raise ValueError("the IMU reference does not repeat with the gait cycle's period "
                          f"({n} steps); it must be the same measured cycle as the gait")
     rpy = ref[:n]
-    return rpy, periodic_derivative(rpy, float(cfg.get("control_dt", 0.01)))
+    return rpy, periodic_derivative(rpy, dt)
 
 
 def _draw(rng: np.random.Generator, bounds: tuple[float, float], n: int) -> np.ndarray:
@@ -136,7 +136,8 @@ class ReferenceStart:
         self._scratch = mujoco.MjData(model)
         self.pelvis = None
         if cfg.get("reference_init_pelvis", False):
-            self.pelvis = pelvis_cycle(cfg, len(self.gait.positions))
+            self.pelvis = pelvis_cycle(load_imu_reference(cfg), len(self.gait.positions),
+                                       float(cfg.get("control_dt", 0.01)))
             hinges = [j for j in body.root_joints
                       if model.joint(j).type[0] == mujoco.mjtJoint.mjJNT_HINGE]
             if not hinges or body.imu_site < 0:

@@ -49,7 +49,7 @@ from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
-from loco.envs.tasks.imu import load_imu_reference, quat_to_rpy  # noqa: F401 (re-exported)
+from loco.envs.tasks.imu import load_imu_reference, quat_to_rpy
 from loco.envs.tasks.reference_start import (
     GaitTracker,
     ReferenceStart,
@@ -112,7 +112,7 @@ class WalkTask(Task):
                         if self.imitating or observe_phase else None)
         # with a gait clock the IMU reference is the measured cycle read at each world's phase
         # (mid-gait starts begin at theirs), else the trace from its start, held at its end
-        self.imu_cycle = (pelvis_cycle(cfg, len(gait.positions))[0]
+        self.imu_cycle = (pelvis_cycle(self.imu_ref, len(gait.positions), self.control_dt)[0]
                           if imu_terms and self.tracker is not None else None)
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),
