@@ -467,3 +467,70 @@ def sac_vec_batch(td: TensorDict) -> TensorDict:
     td = td.clone()
     td["mask"] = torch.ones(td.shape, dtype=torch.bool)
     return td
+
+
+def test_widen_first_layers_inserts_zero_columns_between_observation_and_action():
+    """Appended observation groups get zero input weights, placed after the old observation
+    (before the critic's action columns); a reordered observation is refused."""
+    from loco.objectives.widen_inputs import appended_groups, widen_first_layers
+
+    assert appended_groups({"a": 3, "b": 2}, {"a": 3, "b": 2, "c": 4}) == (5, 4)
+    with pytest.raises(ValueError, match="appended after"):
+        appended_groups({"a": 3, "b": 2}, {"b": 2, "a": 3, "c": 4})
+    old = {"w": torch.arange(14.0).reshape(2, 7), "b": torch.ones(2), "h": torch.ones(4, 4)}
+    own = {"w": torch.full((2, 9), 7.0), "b": torch.zeros(2), "h": torch.zeros(4, 4)}
+    out = widen_first_layers(old, own, at=5, extra=2)
+    torch.testing.assert_close(out["w"][:, :5], old["w"][:, :5])
+    assert out["w"][:, 5:7].abs().sum() == 0
+    torch.testing.assert_close(out["w"][:, 7:], old["w"][:, 5:])
+    assert out["b"] is old["b"] and out["h"] is old["h"]
+
+
+def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
+    """A walker pretrained without `v_tgt_here` loads into a run that observes it: the policy
+    and the critic compute the same as before whatever the new inputs hold."""
+    from conftest import make_cfg, train_in_process
+    from tensordict import TensorDict
+
+    from loco.algos import sac_vec
+    from loco.envs import make_env
+    from loco.loop.env_info import env_info
+
+    args = ["+algo=sac_vec", "env=walk", "env.obs_exclude=[v_tgt]", "progress=false",
+            "frames_per_batch=100", "collector.init_random_frames=100", "buffer.batch_size=8",
+            "algo.utd_ratio=0.05", "eval_every=0", "algo.actor.hidden=32",
+            "algo.critic.hidden=32", "env.num_worlds=2", "env.max_episode_steps=20"]
+    first = train_in_process(make_cfg(*args, "total_frames=200"), tmp_path / "a")
+    cfg = make_cfg(*args, "+env.observe_target=true", f"algo.pretrained={tmp_path / 'a'}")
+    env = make_env(cfg.env)
+    groups = env_info(env)["obs_groups"]
+    assert list(groups)[-1] == "v_tgt_here" and groups["v_tgt_here"] == 2
+    modules = sac_vec.build(cfg, env)
+    loss = sac_vec.make_loss(cfg, modules, env)
+    env.close()
+    sac_vec.load_pretrained(cfg.algo.pretrained, modules, loss, groups)
+    width = sum(groups.values())
+    obs = torch.randn(5, width)
+    act = torch.rand(5, 22) * 2 - 1
+    with torch.no_grad():
+        new = modules["actor"](TensorDict({"observation": obs}, [5]))
+        ref = first.modules["actor"](TensorDict({"observation": obs[:, :-2]}, [5]))
+        torch.testing.assert_close(new["loc"], ref["loc"])
+        q = {}
+        for name, lo, x in (("new", loss, obs), ("ref", first.modules["loss"], obs[:, :-2])):
+            for i in range(2):  # both twin critics, with the loss's own parameters
+                with lo.qvalue_network_params[i].to_module(lo.qvalue_network):
+                    q[name, i] = lo.qvalue_network(TensorDict(
+                        {"observation": x, "action": act}, [5]))["state_action_value"]
+        for i in range(2):
+            torch.testing.assert_close(q["new", i], q["ref", i])
+    # the other way round (a group the pretrained run had is gone): refused, naming both
+    train_in_process(make_cfg(*args, "+env.observe_target=true", "total_frames=100"),
+                     tmp_path / "b")
+    wrong = make_cfg(*args, f"algo.pretrained={tmp_path / 'b'}")
+    env = make_env(wrong.env)
+    groups, modules = env_info(env)["obs_groups"], sac_vec.build(wrong, env)
+    loss = sac_vec.make_loss(wrong, modules, env)
+    env.close()
+    with pytest.raises(ValueError, match="appended after"):
+        sac_vec.load_pretrained(wrong.algo.pretrained, modules, loss, groups)

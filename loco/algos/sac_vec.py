@@ -7,6 +7,7 @@ is treated as one term `reward` with weight 1.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import torch
@@ -23,11 +24,14 @@ from loco.algos.common import (
 )
 from loco.buffers import make_buffer
 from loco.loop.checkpoint import load_file
+from loco.loop.env_info import FILE as ENV_INFO
+from loco.loop.env_info import env_info
 from loco.loop.run import Run
 from loco.models.action_prior import initial_excitation, start_gaussian_at
 from loco.models.heads import q_critic, tanh_normal_actor
 from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
+from loco.objectives.widen_inputs import appended_groups, widen_first_layers
 
 
 def reward_terms(env, vector: bool = True) -> tuple[list[str], list[float], str]:
@@ -99,18 +103,34 @@ def pretrained_file(source: str) -> Path:
                             "the path of a .pt file in its checkpoints/")
 
 
-def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss) -> None:
+def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss,
+                    obs_groups: dict[str, int] | None = None) -> None:
     """Start from another run's actor and critic (its last checkpoint or a named one),
-    critic heads matched by term name."""
-    payload = load_file(pretrained_file(run_dir))
+    critic heads matched by term name; observation groups this run appends after the
+    pretrained run's (``obs_groups``, read against its env_info.json) start at zero weight."""
+    path = pretrained_file(run_dir)
+    payload = load_file(path)
     theirs = payload["config"].get("algo", {}).get("actor", {}).get("max_std")
     ours = getattr(modules["actor"], "max_std", None)
     if theirs != ours:
         raise ValueError(f"algo.pretrained={run_dir}: its actor was trained with "
                          f"algo.actor.max_std={theirs}, this run has {ours}; the same std "
                          "mapping is needed to load it (set algo.actor.max_std to match)")
-    modules["actor"].load_state_dict(payload["modules"]["actor"])
-    report = transfer_heads(loss, payload["modules"]["loss"])
+    actor_state, loss_state = payload["modules"]["actor"], payload["modules"]["loss"]
+    own_actor = modules["actor"].state_dict()
+    if any(k in own_actor and own_actor[k].shape != v.shape for k, v in actor_state.items()):
+        info = (path.parent.parent if path.parent.name == "checkpoints" else path.parent) / ENV_INFO
+        groups = json.loads(info.read_text()).get("obs_groups") if info.is_file() else None
+        if not (obs_groups and groups):
+            raise ValueError(f"algo.pretrained={run_dir}: its actor's layers differ from this "
+                             f"run's and {info} (its observation groups) is missing, so the "
+                             "difference cannot be matched; pretrain with the same env settings")
+        at, extra = appended_groups(groups, obs_groups)
+        actor_state = widen_first_layers(actor_state, own_actor, at, extra)
+        loss_state = widen_first_layers(loss_state, loss.state_dict(), at, extra)
+        print(f"sac_vec: pretrained inputs widened by {extra} (new groups start at weight 0)")
+    modules["actor"].load_state_dict(actor_state)
+    report = transfer_heads(loss, loss_state)
     print(f"sac_vec: pretrained from {run_dir}: heads {report}")
 
 
@@ -127,9 +147,10 @@ def train(cfg: DictConfig, run: Run) -> None:
         start_gaussian_at(modules["actor"], initial_excitation(a.init_excitation, env),
                           low, high, std=a.get("init_std"))
     loss = make_loss(cfg, modules, env).to(run.device)
+    groups = env_info(env)["obs_groups"]
     env.close()
     if a.get("pretrained"):
-        load_pretrained(a.pretrained, modules, loss)
+        load_pretrained(a.pretrained, modules, loss, groups)
     fit(cfg, run, modules, loss)
 
 

@@ -33,6 +33,10 @@ walking states it cannot reach from standing. The imitation terms of paper 002
 phase0, max_error}``, default the six sagittal joints) track the reference from that start
 phase (phase0 for a standing start); ``max_error`` ends an episode that leaves the reference
 pose; ``+env.observe_phase=true`` adds the phase as a ``phase`` observation group (sin, cos).
+``+env.observe_target=true`` adds ``v_tgt_here``, the target velocity at the pelvis in the body
+frame (the centre of the ``v_tgt`` field): with ``obs_exclude=[v_tgt]`` the only sign of the
+body's heading (the L2M state has the yaw rate, not the yaw), which a walker without a yaw
+spring (`loco.envs.assist`) needs to keep walking toward the target.
 """
 
 from __future__ import annotations
@@ -122,6 +126,8 @@ class WalkTask(Task):
         }
         if observe_phase:  # the reference gait's phase (with imitation terms; not in paper 000)
             self.groups["phase"] = (2, lambda s: s.phase_sc)
+        if cfg.get("observe_target", False):  # the field's centre: the heading without v_tgt
+            self.groups["v_tgt_here"] = (2, lambda s: s.v_tgt_field[:, :, 5, 5])
 
     def seed(self, seed: int | None) -> None:
         super().seed(seed)
