@@ -238,3 +238,33 @@ def test_imitation_terminations_record_the_phase_and_error_an_episode_ended_at(t
     train_in_process(make_cfg(*IMITATE), plain)
     with pytest.raises(ValueError, match="max_error"):
         imitation_terminations(plain, worlds=2, max_steps=5)
+
+
+def test_fall_anatomy_names_the_first_angle_and_counts_single_point_contacts():
+    """A hand-made episode: the yaw ramps past 20 deg at 0.3 s, the roll jumps at 0.6 s; contacts
+    alternate one and three geoms, and the body turns only on the one-geom steps."""
+    import mujoco
+
+    from loco.analysis.falls import contact_counts, episode_anatomy
+
+    dt, n = 0.01, 100
+    t = np.arange(n) * dt
+    rpy = np.radians(np.stack([np.where(t > 0.6, 25.0, 0.0), np.full(n, 10.0),
+                               np.clip(t, 0, 0.5) / 0.3 * 20.5], 1))
+    contacts = np.where(np.arange(n) < 50, 1, 3)
+    contacts[-5:] = 0
+    row = episode_anatomy(rpy, contacts, dt, 20.0)
+    assert row["first"] == "yaw" and row["yaw_s"] == pytest.approx(0.30)
+    assert row["roll_s"] == pytest.approx(0.61, abs=0.011) and np.isnan(row["pitch_s"])
+    assert row["single_share"] == pytest.approx(50 / 95)
+    assert row["yaw_rate_single"] > 50 and row["yaw_rate_multi"] < 5
+    assert row["seconds"] == pytest.approx(1.0)
+    model = mujoco.MjModel.from_xml_path(str(ROOT / "assets" / "models" / "gait14dof22musc.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    ty = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "pelvis_ty")]
+    up, lifted = data.qpos.copy(), data.qpos.copy()
+    up[ty] -= 0.01  # the keyframe's feet hover 2 mm above the floor: press them onto it
+    lifted[ty] += 0.5
+    counts = contact_counts(model, np.stack([up, lifted]), np.zeros((2, model.nv)))
+    assert counts[0] >= 2 and counts[1] == 0
