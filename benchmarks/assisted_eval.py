@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import platform
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -51,6 +52,9 @@ def main() -> None:
                         help="comma-separated joints whose springs a variant removes")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="env key changed for every episode (YAML value), e.g. mjcf=x.xml")
+    parser.add_argument("--figures", action="store_true",
+                        help="per scale, the farthest episode of each checkpoint: pelvis path "
+                             "(paper 000 Fig. 7) and IMU (Fig. 8) in results/figures/")
     args = parser.parse_args()
     changed = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
     # rollouts under changed env keys get their own files
@@ -64,7 +68,7 @@ def main() -> None:
     assist.pop("adapt", None)
     assist.pop("draw", None)
     variants = {"all": set()} | {f"without {w}": set(w.split(",")) for w in args.without}
-    rows = []
+    rows, farthest = [], {}
     for ck in args.checkpoints.split(","):
         for scale in (float(s) for s in args.scales.split(",")):
             for label, drop in variants.items():
@@ -89,6 +93,12 @@ def main() -> None:
                              "walked_10s": int((t.steps >= 1000).sum()),
                              "past_5m": int((t.forward_m >= 5).sum()),
                              "best_m": t.forward_m.max()})
+                if not drop:
+                    i = int(t.forward_m.to_numpy().argmax())
+                    farthest.setdefault(scale, {})[
+                        f"{ck}, episode {i} ({t.forward_m.iloc[i]:.1f} m)"] = replace(
+                        r, lengths=r.lengths[i:i + 1],
+                        arrays={k: v[i:i + 1] for k, v in r.arrays.items()})
     df = pd.DataFrame(rows)
     df.to_csv(OUT / f"{args.name}.csv", index=False, float_format="%.3f")
     lines = [f"# A run trained under an assist, at fixed assist scales ({args.name})", "",
@@ -96,13 +106,22 @@ def main() -> None:
              f"{args.run} --checkpoints {args.checkpoints} --scales {args.scales} --episodes "
              f"{args.episodes} --start {args.start} --name {args.name}"
              + "".join(f" --without {w}" for w in args.without)
-             + "".join(f" --set {kv}" for kv in args.set) + "`.", "",
+             + "".join(f" --set {kv}" for kv in args.set)
+             + (" --figures" if args.figures else "") + "`.", "",
              f"{args.episodes} deterministic episodes (10 s limit) from "
              + WORDS[args.start] + " per checkpoint and `env.assist.scale` (0: unassisted).", "",
              "| checkpoint | assist | springs | mean s | walked 10 s | past 5 m | best m |",
              "|---|---|---|---|---|---|---|"]
     lines += [f"| {r.checkpoint} | {r.assist:g} | {r.springs} | {r.mean_s:.2f} | "
               f"{r.walked_10s} | {r.past_5m} | {r.best_m:.2f} |" for r in df.itertuples()]
+    if args.figures:
+        (OUT / "figures").mkdir(exist_ok=True)
+        for scale, runs in farthest.items():
+            stem = OUT / "figures" / f"{args.name}_assist{scale:g}"
+            gait.pelvis_path(runs, save=f"{stem}_path.png")
+            gait.imu_tracking(runs, save=f"{stem}_imu.png")
+            lines += ["", f"Farthest episode per checkpoint at {scale:g}: pelvis path "
+                      f"`figures/{stem.name}_path.png`, IMU `figures/{stem.name}_imu.png`."]
     (OUT / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
