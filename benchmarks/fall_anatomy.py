@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from loco.analysis.falls import ANGLES, contact_counts, episode_anatomy
+from loco.envs.mujoco_batch import build_task
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results"
@@ -35,17 +36,18 @@ def main() -> None:
     parser.add_argument("run")
     parser.add_argument("--rollouts", required=True, help="comma-separated rollout names")
     parser.add_argument("--deg", type=float, default=20.0)
-    parser.add_argument("--mjcf", default=None, help="default: the run's body in assets/models")
+    parser.add_argument("--mjcf", default=None, help="default: the model the run's env built")
     parser.add_argument("--name", default="fall_anatomy")
     args = parser.parse_args()
     rows = []
     for name in args.rollouts.split(","):
         r = load_rollout(args.run, name)
-        cfg = r.env_cfg or {}
-        path = args.mjcf or cfg.get("mjcf") or ROOT / "assets" / "models" / f"{cfg.get('body')}.xml"
-        if not Path(path).is_file():
-            raise FileNotFoundError(f"{path}: no MJCF for rollout {name}; pass --mjcf")
-        model = mujoco.MjModel.from_xml_path(str(path))
+        if args.mjcf:
+            model = mujoco.MjModel.from_xml_path(args.mjcf)
+        elif r.env_cfg:  # the model the run's env built (body, terrain)
+            model = build_task(r.env_cfg, 1).model
+        else:
+            raise SystemExit(f"rollout {name} has no env config; pass --mjcf")
         for i in range(len(r.lengths)):
             contacts = contact_counts(model, r.episode("qpos", i), r.episode("qvel", i))
             rows.append({"rollout": name, "episode": i,
