@@ -147,7 +147,7 @@ def train(cfg: DictConfig, run: Run) -> None:
         start_gaussian_at(modules["actor"], initial_excitation(a.init_excitation, env),
                           low, high, std=a.get("init_std"))
     loss = make_loss(cfg, modules, env).to(run.device)
-    groups = env_info(env)["obs_groups"]
+    groups = env_info(env)["obs_groups"] if a.get("pretrained") else None
     env.close()
     if a.get("pretrained"):
         load_pretrained(a.pretrained, modules, loss, groups)
