@@ -13,6 +13,7 @@ each `--set KEY=VALUE` changes that env key in every episode (e.g. `mjcf=` anoth
     python benchmarks/assisted_eval.py <run dir> --checkpoints frames_000100000,best
         [--scales 0,0.1,0.2] [--episodes 10] [--start midgait|standphase] [--name NAME]
         [--without pelvis_tz,pelvis_list,pelvis_rotation ...] [--set KEY=VALUE ...]
+        [--figures]   (each scale's farthest episode per checkpoint: path and IMU figures)
 """
 
 from __future__ import annotations
