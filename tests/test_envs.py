@@ -473,6 +473,52 @@ def test_reference_init_blend_goes_from_the_standing_pose_to_the_reference():
         make_loco_env(env_cfg("walk", 1, reference_init=1.0, reference_init_blend=1.5), seed=0)
 
 
+def test_imitation_onset_eases_the_target_from_the_start_pose_to_the_gait():
+    """imitation.onset_s T: after a start at blend b the imitation target is
+    q_start + w (q_ref - q_start), w = b + (1 - b) t / T up to 1, its velocity the exact
+    time derivative of that target; w is observed (``onset``) and scales the
+    imitation_speed reference; a reference-pose start (b = 1) tracks the gait at once."""
+    terms = {"imitation_pos": 1.0, "imitation_speed": 1.0}
+    env = make_loco_env(env_cfg("walk", 4, reference_init=1.0, observe_phase=True,
+                                reference_init_blend=[0.0, 1.0], reward={"terms": terms},
+                                imitation={"onset_s": 0.5}), seed=6)
+    td = env.reset()
+    task, tr, buf = env.task, env.task.tracker, env.sim.buf
+    b = tr.start_blend.copy()
+    assert b.min() < 0.9 and b.max() > 0.1  # drawn per world
+    np.testing.assert_allclose(td["obs", "onset"][:, 0].numpy(), b, atol=1e-6)
+    stand = make_loco_env(env_cfg("walk", 4), seed=6)
+    stand.reset()
+    np.testing.assert_allclose(tr.q_start, stand.sim.buf["qpos"][:, tr.q_adr], atol=1e-9)
+
+    def target(t):
+        steps = np.full(4, t)
+        return tr.state(buf, steps), tr.gait.at_phase(tr.phase_at(steps))
+
+    s0, _ = target(0)
+    q0 = buf["qpos"][:, tr.q_adr]  # the start pose is b of the way to the reference
+    np.testing.assert_allclose(s0["imit_q_ref"], q0, atol=1e-9)
+    for t in (10, 30):
+        s, (q_ref, _) = target(t)
+        w = np.minimum(b + (1 - b) * t * 0.01 / 0.5, 1.0)
+        np.testing.assert_allclose(s["onset_w"], w)
+        want = tr.q_start + w[:, None] * (np.asarray(q_ref)[:, tr.cols] - tr.q_start)
+        np.testing.assert_allclose(s["imit_q_ref"], want, atol=1e-9)
+        ahead, behind = target(t + 1)[0]["imit_q_ref"], target(t - 1)[0]["imit_q_ref"]
+        np.testing.assert_allclose(s["imit_qd_ref"], (ahead - behind) / 0.02, atol=0.05)
+    s, (q_ref, qd_ref) = target(60)  # eased in: the gait itself
+    np.testing.assert_allclose(s["imit_q_ref"], np.asarray(q_ref)[:, tr.cols], atol=1e-9)
+    np.testing.assert_allclose(s["imit_qd_ref"], np.asarray(qd_ref)[:, tr.cols], atol=1e-9)
+    state = task.state(env.sim, np.zeros((4, env.action_spec.shape[-1])))
+    np.testing.assert_allclose(state.speed_ref, task.speed.ref * b, atol=1e-9)
+    off = make_loco_env(env_cfg("walk", 4, reference_init=1.0, observe_phase=True,
+                                reward={"terms": terms}), seed=6)
+    assert "onset" not in off.task.group_sizes
+    with pytest.raises(ValueError, match="onset_s"):
+        make_loco_env(env_cfg("walk", 1, observe_phase=True, imitation={"onset_s": -1}),
+                      seed=0)
+
+
 def test_assist_adds_joint_springs_and_dampers_to_the_model():
     """env.assist (loco.envs.assist): scale * stiffness pulls the named joint back (passive
     force -k q), scale * damping resists its velocity; the lateral config loads through

@@ -107,6 +107,7 @@ class ReferenceStart:
     def __init__(self, cfg: Mapping[str, Any], model: mujoco.MjModel, body: BodySpec,
                  l2m: L2MBody, gait: Any = None) -> None:
         self.prob = float(cfg.get("reference_init", 0.0) or 0.0)
+        self.last_blend = np.ones(0)  # the last `apply`'s drawn blends, one per moved row
         if not 0.0 <= self.prob <= 1.0:
             raise ValueError(f"env.reference_init={self.prob} is a probability in [0, 1]")
         if self.prob <= 0.0:
@@ -161,6 +162,7 @@ class ReferenceStart:
               phase0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Move some rows of (qpos, qvel) [k, nq/nv] mid-gait in place; returns those rows
         and their drawn phases (the reference is read at ``phase + phase0``)."""
+        self.last_blend = np.ones(0)
         if self.prob <= 0.0:
             return np.zeros(0, int), np.zeros(0)
         rows = np.flatnonzero(rng.random(len(qpos)) < self.prob)
@@ -170,6 +172,7 @@ class ReferenceStart:
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
         ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
         blend = _draw(rng, self.blend, len(rows))
+        self.last_blend = blend
         scale = blend * _draw(rng, self.vel_scale, len(rows))
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])
@@ -254,7 +257,13 @@ class GaitTracker:
     ``error_window`` (s, default 0): the error is the smallest RMS over reference phases
     within that time of the clock (whole control steps), so a gait that lags or leads the
     cycle by up to the window is not ended (the reference knee flexes 0.66 rad in 0.15 s
-    at push-off).
+    at push-off). ``onset_s`` (s, default 0: off) eases the target in after a start that is
+    not the reference pose (gait initiation; not in paper 002): the target is
+    q_start + w (q_ref - q_start), w rising linearly from the start's blend (0 standing) to 1
+    in ``onset_s`` seconds, its velocity w qd_ref + w' (q_ref - q_start), and w is in the
+    state (``onset_w``, observed as the Walk task's ``onset`` group, and scaling the
+    ``imitation_speed`` reference), so a standing start is not asked for the gait's pose and
+    speed at once.
     """
 
     def __init__(self, cfg: Mapping[str, Any], gait: Any, model: mujoco.MjModel,
@@ -287,6 +296,26 @@ class GaitTracker:
         k = int(round(window / control_dt))
         self.error_window = k * control_dt
         self.window_offsets = np.arange(-k, k + 1) * control_dt / self.period
+        self.onset = float(imit.get("onset_s", 0.0) or 0.0)
+        if self.onset < 0:
+            raise ValueError(f"env.imitation.onset_s={self.onset}: seconds >= 0 over which "
+                             "the imitation target eases in after a start (0: off)")
+        self.start_blend = np.ones(n)  # per world: 1 for a start in the reference pose
+        self.q_start = np.zeros((n, len(joints)))  # the imitation joints at the start
+
+    def begin(self, idx: np.ndarray, qpos: np.ndarray, blend: np.ndarray) -> None:
+        """Record the start of worlds ``idx``: their standing joint angles (``qpos`` [k, nq],
+        before any blend toward the reference) and blend [k] (0 standing, 1 the reference)."""
+        self.q_start[idx] = qpos[:, self.q_adr]
+        self.start_blend[idx] = blend
+
+    def onset_weight(self, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """[N] w and dw/dt: how far the target has eased from the start pose to the gait."""
+        if self.onset <= 0:
+            return np.ones(len(self.start_blend)), np.zeros(len(self.start_blend))
+        b = self.start_blend
+        w = b + (1.0 - b) * np.asarray(steps) * self.control_dt / self.onset
+        return np.minimum(w, 1.0), np.where(w < 1.0, (1.0 - b) / self.onset, 0.0)
 
     def deviated(self, s: Any) -> np.ndarray:
         """[N] worlds whose RMS joint error to the reference exceeds ``max_error``."""
@@ -302,7 +331,11 @@ class GaitTracker:
         n, w = len(s.imit_q), len(self.window_offsets)
         phases = (np.asarray(s.phase)[:, None] + self.window_offsets[None]) % 1.0  # [N, W]
         q_ref = np.asarray(self.gait.at_phase(phases.ravel())[0])[:, self.cols]
-        err = s.imit_q[:, None] - q_ref.reshape(n, w, -1)
+        q_ref = q_ref.reshape(n, w, -1)
+        if self.onset > 0:
+            q_ref = self.q_start[:, None] + s.onset_w[:, None, None] * (q_ref
+                                                                        - self.q_start[:, None])
+        err = s.imit_q[:, None] - q_ref
         return np.sqrt((err ** 2).mean(2)).min(1)
 
     def phase_at(self, steps: np.ndarray) -> np.ndarray:
@@ -311,10 +344,14 @@ class GaitTracker:
 
     def state(self, buf: Mapping[str, np.ndarray], steps: np.ndarray) -> dict[str, Any]:
         phase = self.phase_at(steps)
-        q_ref, qd_ref = (np.asarray(a) for a in self.gait.at_phase(phase))
+        q_ref, qd_ref = (np.asarray(a)[:, self.cols] for a in self.gait.at_phase(phase))
+        w, dw = self.onset_weight(steps)
+        if self.onset > 0:  # eased from the start pose (gait initiation)
+            gap = q_ref - self.q_start
+            q_ref, qd_ref = self.q_start + w[:, None] * gap, w[:, None] * qd_ref + dw[:, None] * gap
         return dict(
             imit_q=buf["qpos"][:, self.q_adr], imit_qd=buf["qvel"][:, self.v_adr],
-            imit_q_ref=q_ref[:, self.cols], imit_qd_ref=qd_ref[:, self.cols],
+            imit_q_ref=q_ref, imit_qd_ref=qd_ref, onset_w=w,
             imit_alpha_pos=self.alpha_pos, imit_alpha_vel=self.alpha_vel, phase=phase,
             phase_sc=np.stack([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], 1),
         )

@@ -37,6 +37,9 @@ pose; ``+env.observe_phase=true`` adds the phase as a ``phase`` observation grou
 frame (the centre of the ``v_tgt`` field): with ``obs_exclude=[v_tgt]`` the only sign of the
 body's heading (the L2M state has the yaw rate, not the yaw), which a walker without a yaw
 spring (`loco.envs.assist`) needs to keep walking toward the target.
+``+env.imitation.onset_s=T`` eases the imitation target (and the ``imitation_speed``
+reference) in from a start's own pose over T s (gait initiation,
+`loco.envs.tasks.reference_start.GaitTracker`) and observes how far it has (``onset``).
 """
 
 from __future__ import annotations
@@ -128,6 +131,8 @@ class WalkTask(Task):
             self.groups["phase"] = (2, lambda s: s.phase_sc)
         if cfg.get("observe_target", False):  # the field's centre: the heading without v_tgt
             self.groups["v_tgt_here"] = (2, lambda s: s.v_tgt_field[:, :, 5, 5])
+        if self.tracker is not None and self.tracker.onset > 0:  # imitation.onset_s easing
+            self.groups["onset"] = (1, lambda s: s.onset_w[:, None])
 
     def seed(self, seed: int | None) -> None:
         super().seed(seed)
@@ -140,12 +145,16 @@ class WalkTask(Task):
     def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qpos, qvel, act = super().initial_state(idx)
         phase0 = self.tracker.phase0 if self.tracker is not None else 0.0
+        standing = qpos.copy()
         rows, phase = self.ref_start.apply(qpos, qvel, self.rng, phase0)
         self.start_phase[idx] = np.nan
         self.start_phase[np.asarray(idx)[rows]] = phase
         if self.tracker is not None:  # the imitation target runs from the start phase
             self.tracker.phase_off[idx] = 0.0
             self.tracker.phase_off[np.asarray(idx)[rows]] = phase
+            blend = np.zeros(len(idx))
+            blend[rows] = self.ref_start.last_blend
+            self.tracker.begin(idx, standing, blend)
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
@@ -218,6 +227,8 @@ class WalkTask(Task):
             upright = self._upright(q["pelvis"][:, 0])
         if self.speed is not None:  # averaged (`imitation_speed`)
             rel |= self.speed.state(v_fwd, upright, dt)
+            if "onset_w" in rel:  # the reference speed eases in with the pose
+                rel["speed_ref"] = rel["speed_ref"] * rel["onset_w"]
         if self.progress:  # metres moved along the target direction this step, if upright
             rel["upright_progress"] = v_fwd * dt * upright
         return SimpleNamespace(
