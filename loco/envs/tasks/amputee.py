@@ -84,13 +84,9 @@ class AmputeeWalkTask(Task):
 
     def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qpos, qvel, act = super().initial_state(idx)
-        self.phase_off[idx] = 0.0
         standing = qpos.copy()
         rows, phase = self.ref_start.apply(qpos, qvel, self.rng, self.tracker.phase0)
-        self.phase_off[np.asarray(idx)[rows]] = phase
-        blend = np.zeros(len(idx))
-        blend[rows] = self.ref_start.last_blend
-        self.tracker.begin(idx, standing, blend)
+        self.tracker.begin(idx, standing, rows, phase, self.ref_start.last_blend)
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:

@@ -303,11 +303,15 @@ class GaitTracker:
         self.start_blend = np.ones(n)  # per world: 1 for a start in the reference pose
         self.q_start = np.zeros((n, len(joints)))  # the imitation joints at the start
 
-    def begin(self, idx: np.ndarray, qpos: np.ndarray, blend: np.ndarray) -> None:
-        """Record the start of worlds ``idx``: their standing joint angles (``qpos`` [k, nq],
-        before any blend toward the reference) and blend [k] (0 standing, 1 the reference)."""
-        self.q_start[idx] = qpos[:, self.q_adr]
-        self.start_blend[idx] = blend
+    def begin(self, idx: np.ndarray, standing: np.ndarray, rows: np.ndarray,
+              phase: np.ndarray, blend: np.ndarray) -> None:
+        """Start the clocks of worlds ``idx``: ``standing`` [k, nq] their joint angles before
+        `ReferenceStart.apply`, which moved ``rows`` of them to ``phase`` at ``blend`` (the
+        rest start standing at phase0)."""
+        idx = np.asarray(idx)
+        self.phase_off[idx], self.start_blend[idx] = 0.0, 0.0
+        self.phase_off[idx[rows]], self.start_blend[idx[rows]] = phase, blend
+        self.q_start[idx] = standing[:, self.q_adr]
 
     def onset_weight(self, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """[N] w and dw/dt: how far the target has eased from the start pose to the gait."""

@@ -150,11 +150,7 @@ class WalkTask(Task):
         self.start_phase[idx] = np.nan
         self.start_phase[np.asarray(idx)[rows]] = phase
         if self.tracker is not None:  # the imitation target runs from the start phase
-            self.tracker.phase_off[idx] = 0.0
-            self.tracker.phase_off[np.asarray(idx)[rows]] = phase
-            blend = np.zeros(len(idx))
-            blend[rows] = self.ref_start.last_blend
-            self.tracker.begin(idx, standing, blend)
+            self.tracker.begin(idx, standing, rows, phase, self.ref_start.last_blend)
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
@@ -227,7 +223,7 @@ class WalkTask(Task):
             upright = self._upright(q["pelvis"][:, 0])
         if self.speed is not None:  # averaged (`imitation_speed`)
             rel |= self.speed.state(v_fwd, upright, dt)
-            if "onset_w" in rel:  # the reference speed eases in with the pose
+            if self.tracker is not None and self.tracker.onset > 0:  # eased in with the pose
                 rel["speed_ref"] = rel["speed_ref"] * rel["onset_w"]
         if self.progress:  # metres moved along the target direction this step, if upright
             rel["upright_progress"] = v_fwd * dt * upright
