@@ -85,8 +85,8 @@ class AmputeeWalkTask(Task):
     def initial_state(self, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         qpos, qvel, act = super().initial_state(idx)
         standing = qpos.copy()
-        rows, phase = self.ref_start.apply(qpos, qvel, self.rng, self.tracker.phase0)
-        self.tracker.begin(idx, standing, rows, phase, self.ref_start.last_blend)
+        rows, phase, blend = self.ref_start.apply(qpos, qvel, self.rng, self.tracker.phase0)
+        self.tracker.begin(idx, standing, rows, phase, blend)
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:

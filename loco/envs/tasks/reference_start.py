@@ -107,7 +107,6 @@ class ReferenceStart:
     def __init__(self, cfg: Mapping[str, Any], model: mujoco.MjModel, body: BodySpec,
                  l2m: L2MBody, gait: Any = None) -> None:
         self.prob = float(cfg.get("reference_init", 0.0) or 0.0)
-        self.last_blend = np.ones(0)  # the last `apply`'s drawn blends, one per moved row
         if not 0.0 <= self.prob <= 1.0:
             raise ValueError(f"env.reference_init={self.prob} is a probability in [0, 1]")
         if self.prob <= 0.0:
@@ -159,20 +158,18 @@ class ReferenceStart:
         return float((d.geom_xpos[g, 2] - self.model.geom_rbound[g]).min())
 
     def apply(self, qpos: np.ndarray, qvel: np.ndarray, rng: np.random.Generator,
-              phase0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Move some rows of (qpos, qvel) [k, nq/nv] mid-gait in place; returns those rows
-        and their drawn phases (the reference is read at ``phase + phase0``)."""
-        self.last_blend = np.ones(0)
+              phase0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Move some rows of (qpos, qvel) [k, nq/nv] mid-gait in place; returns those rows,
+        their drawn phases (the reference is read at ``phase + phase0``) and blends."""
         if self.prob <= 0.0:
-            return np.zeros(0, int), np.zeros(0)
+            return np.zeros(0, int), np.zeros(0), np.zeros(0)
         rows = np.flatnonzero(rng.random(len(qpos)) < self.prob)
         phase = rng.random(len(rows))
         if not len(rows):
-            return rows, phase
+            return rows, phase, np.zeros(0)
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
         ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
         blend = _draw(rng, self.blend, len(rows))
-        self.last_blend = blend
         scale = blend * _draw(rng, self.vel_scale, len(rows))
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])
@@ -186,7 +183,7 @@ class ReferenceStart:
             qpos[i, ty] += clearance - self._lowest(qpos[i])
             if self.plant:
                 qvel[i, self.slide_v] -= self.foot_velocity(qpos[i], qvel[i])
-        return rows, phase
+        return rows, phase, blend
 
     def imu_rpy(self, qpos: np.ndarray) -> np.ndarray:
         """The IMU's roll, pitch, yaw [3] at ``qpos`` (as the Walk task reads them)."""
@@ -314,9 +311,8 @@ class GaitTracker:
         self.q_start[idx] = standing[:, self.q_adr]
 
     def onset_weight(self, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """[N] w and dw/dt: how far the target has eased from the start pose to the gait."""
-        if self.onset <= 0:
-            return np.ones(len(self.start_blend)), np.zeros(len(self.start_blend))
+        """[N] w and dw/dt: how far the target has eased from the start pose to the gait
+        (with ``onset_s`` > 0)."""
         b = self.start_blend
         w = b + (1.0 - b) * np.asarray(steps) * self.control_dt / self.onset
         return np.minimum(w, 1.0), np.where(w < 1.0, (1.0 - b) / self.onset, 0.0)
@@ -349,13 +345,15 @@ class GaitTracker:
     def state(self, buf: Mapping[str, np.ndarray], steps: np.ndarray) -> dict[str, Any]:
         phase = self.phase_at(steps)
         q_ref, qd_ref = (np.asarray(a)[:, self.cols] for a in self.gait.at_phase(phase))
-        w, dw = self.onset_weight(steps)
+        eased = {}
         if self.onset > 0:  # eased from the start pose (gait initiation)
+            w, dw = self.onset_weight(steps)
             gap = q_ref - self.q_start
             q_ref, qd_ref = self.q_start + w[:, None] * gap, w[:, None] * qd_ref + dw[:, None] * gap
-        return dict(
+            eased["onset_w"] = w
+        return dict(**eased,
             imit_q=buf["qpos"][:, self.q_adr], imit_qd=buf["qvel"][:, self.v_adr],
-            imit_q_ref=q_ref, imit_qd_ref=qd_ref, onset_w=w,
+            imit_q_ref=q_ref, imit_qd_ref=qd_ref,
             imit_alpha_pos=self.alpha_pos, imit_alpha_vel=self.alpha_vel, phase=phase,
             phase_sc=np.stack([np.sin(2 * np.pi * phase), np.cos(2 * np.pi * phase)], 1),
         )

@@ -146,11 +146,11 @@ class WalkTask(Task):
         qpos, qvel, act = super().initial_state(idx)
         phase0 = self.tracker.phase0 if self.tracker is not None else 0.0
         standing = qpos.copy()
-        rows, phase = self.ref_start.apply(qpos, qvel, self.rng, phase0)
+        rows, phase, blend = self.ref_start.apply(qpos, qvel, self.rng, phase0)
         self.start_phase[idx] = np.nan
         self.start_phase[np.asarray(idx)[rows]] = phase
         if self.tracker is not None:  # the imitation target runs from the start phase
-            self.tracker.begin(idx, standing, rows, phase, self.ref_start.last_blend)
+            self.tracker.begin(idx, standing, rows, phase, blend)
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
