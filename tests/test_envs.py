@@ -684,6 +684,92 @@ def test_a_resumed_run_continues_at_its_adapted_assist_scale(tmp_path):
         resumed.close()
 
 
+def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
+    """reference_init_blend_adapt: starts draw their blend from [lo, hi], a fraction focus
+    from the band [lo, lo + step]; lo drops by step only when the band's last window
+    episodes averaged target_m forward (other starts and non-reference starts not counted),
+    never below the range's floor; a resumed run's bound is kept; bad settings refused."""
+    from loco.envs.tasks.start_curriculum import BlendCurriculum
+
+    cur = BlendCurriculum(lo=0.6, floor=0.2, hi=1.0, target_m=2.0, step=0.1, window=3,
+                          focus=0.5)
+    b = cur.draw(np.random.default_rng(0), 20000)
+    assert b.min() >= 0.6 and b.max() <= 1.0
+    band = (b <= 0.7).mean()  # half in the band, plus the whole range's share of it (1/4)
+    assert band == pytest.approx(0.5 + 0.5 * 0.25, abs=0.02)
+    cur.episodes_ended(np.array([0.65, 0.9, np.nan, 0.62]), np.array([2.5, 9.0, 9.0, 2.5]))
+    assert cur.lo == 0.6 and cur.forward == [2.5, 2.5]  # the 0.9 and NaN starts not counted
+    cur.episodes_ended(np.array([0.68]), np.array([0.5]))  # band mean 1.83 < 2: stays
+    assert cur.lo == 0.6 and cur.forward == []
+    cur.episodes_ended(np.array([0.61, 0.7, 0.66]), np.array([2.0, 3.0, 2.0]))
+    assert cur.lo == pytest.approx(0.5)
+    for _ in range(5):
+        cur.episodes_ended(np.full(3, cur.lo), np.full(3, 5.0))
+    assert cur.lo == pytest.approx(0.2)  # the floor
+
+    adapt = {"start": 0.5, "target_m": -100.0, "step": 0.25, "window": 2, "focus": 1.0}
+    env = make_loco_env(env_cfg("walk", 4, reference_init=1.0, reference_init_blend=[0.0, 1.0],
+                                reference_init_blend_adapt=adapt, max_episode_steps=3), seed=0)
+    env.reset()
+    task = env.task
+    rs = task.ref_start
+    assert ((task.start_blend >= 0.5) & (task.start_blend <= 0.75)).all()
+    zero = torch.zeros(env.action_spec.shape)
+    td = env.rollout(7, lambda td: td.set("action", zero), break_when_any_done=False)
+    assert rs.curriculum.lo == pytest.approx(0.0) and rs.curriculum.episodes >= 4
+    assert ((task.start_blend >= 0.0) & (task.start_blend <= 0.25)).all()
+    assert td.shape == (4, 7)
+    from omegaconf import OmegaConf
+
+    from loco.loop.run import eval_env_config
+
+    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env.reference_init=1.0",
+                   "+env.reference_init_blend=[0.0,1.0]",
+                   "+env.reference_init_blend_adapt={start:0.5,target_m:3.0}",
+                   "+eval_env.reference_init=0.0")
+    ev = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
+    assert "reference_init_blend_adapt" not in ev
+    make_loco_env(ev, seed=0)  # an evaluation from standing builds without it
+    resumed = make_loco_env(env_cfg("walk", 1, reference_init=1.0,
+                                    reference_init_blend=[0.0, 1.0],
+                                    reference_init_blend_adapt={**adapt, "resumed": 0.3}),
+                            seed=0)
+    assert resumed.task.ref_start.curriculum.lo == pytest.approx(0.3)
+    for bad, match in (({"start": 0.5}, "target_m"), ({"target_m": 1.0, "stp": 0.1}, "stp"),
+                       ({"target_m": 1.0, "start": 1.5}, "start"),
+                       ({"target_m": 1.0, "step": 0.0}, "step")):
+        with pytest.raises((KeyError, ValueError), match=match):
+            make_loco_env(env_cfg("walk", 1, reference_init=1.0, reference_init_blend=[0.0, 1.0],
+                                  reference_init_blend_adapt=bad), seed=0)
+    with pytest.raises(ValueError, match="reference_init > 0"):
+        make_loco_env(env_cfg("walk", 1, reference_init_blend_adapt={"target_m": 1.0}), seed=0)
+
+
+def test_a_resumed_run_continues_at_its_start_blend_bound(tmp_path):
+    """The start blend curriculum's bound goes to metrics.csv and checkpoints, and a
+    resumed run's training env starts at it (not at the curriculum's start)."""
+    from conftest import train_in_process
+
+    from loco.loop.run import Run
+
+    args = ["+algo=sac_vec", "env=walk", "progress=false", "frames_per_batch=100",
+            "collector.init_random_frames=100", "buffer.batch_size=8", "algo.utd_ratio=0.05",
+            "eval_every=0", "algo.actor.hidden=32", "algo.critic.hidden=32",
+            "env.num_worlds=2", "env.max_episode_steps=20", "+env.reference_init=1.0",
+            "+env.reference_init_blend=[0.0,1.0]",
+            "+env.reference_init_blend_adapt={target_m:-100,step:0.01,window:1,focus:1.0}"]
+    run = train_in_process(make_cfg(*args, "total_frames=300"), tmp_path)
+    lo = pd.read_csv(tmp_path / "metrics.csv")["blend_lo"]
+    assert lo.iloc[0] < 1.0 and lo.is_monotonic_decreasing
+    saved = run.extra["blend_lo"]
+    assert saved == pytest.approx(lo.iloc[-1]) and saved < lo.iloc[0]
+    resumed = Run.open(make_cfg(*args, "total_frames=400", f"resume={tmp_path}"), tmp_path)
+    try:
+        assert resumed.env_fn()().task.ref_start.curriculum.lo == pytest.approx(saved)
+    finally:
+        resumed.close()
+
+
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():
     """Paper 002's imitation terms on Walk: a mid-gait start is on the reference (so its
     first step scores near the maximum of 6), a standing start is not."""

@@ -66,6 +66,7 @@ class Run:
     _payload: dict[str, Any] | None = None
     _eval_env: EnvBase | None = None
     _assist: Any = None  # the in-process training env's `loco.envs.assist.Assist`, if any
+    _blend: Any = None  # its `loco.envs.tasks.start_curriculum.BlendCurriculum`, if any
     _recent_return: float = math.nan
     _clock: float = field(default_factory=time.perf_counter)
     stop_requested: bool = False  # set by SIGTERM: stop (and save) at the next batch's end
@@ -112,8 +113,11 @@ class Run:
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
         if single_world:
             env_cfg = eval_env_config(env_cfg, self.cfg)
-        elif isinstance(env_cfg.get("assist"), dict) and "assist_scale" in self.extra:
-            env_cfg["assist"]["resumed_scale"] = float(self.extra["assist_scale"])
+        else:
+            if isinstance(env_cfg.get("assist"), dict) and "assist_scale" in self.extra:
+                env_cfg["assist"]["resumed_scale"] = float(self.extra["assist_scale"])
+            if env_cfg.get("reference_init_blend_adapt") and "blend_lo" in self.extra:
+                env_cfg["reference_init_blend_adapt"]["resumed"] = float(self.extra["blend_lo"])
         seed = int(self.cfg.seed) + seed_offset + self.frames
         return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
 
@@ -164,13 +168,21 @@ class Run:
             cfg = OmegaConf.merge(cfg, {"total_frames": int(until)})
         collector = make_collector(cfg, self.env_fn(), policy, self.frames, self.device,
                                    random_frames)
-        self._assist = _training_assist(collector)
+        task = _training_task(collector)
+        self._assist = getattr(task, "assist", None)
+        self._blend = getattr(getattr(task, "ref_start", None), "curriculum", None)
         if (self._assist is None and cfg.collector.name != "sync"
                 and ((cfg.env.get("assist") or {}).get("adapt"))):
             warnings.warn(f"env.assist.adapt with collector={cfg.collector.name}: each worker's "
                           "env lowers its own assist, unlogged in metrics.csv, and a resumed "
                           "run restarts it at env.assist.scale; use collector=sync to track "
                           "it", stacklevel=2)
+        if (self._blend is None and cfg.collector.name != "sync"
+                and cfg.env.get("reference_init_blend_adapt")):
+            warnings.warn(f"env.reference_init_blend_adapt with collector={cfg.collector.name}: "
+                          "each worker's env paces its own start blend, unlogged in "
+                          "metrics.csv, and a resumed run restarts it; use collector=sync to "
+                          "track it", stacklevel=2)
         return collector
 
     @property
@@ -207,6 +219,8 @@ class Run:
         row.update(_episode_stats(batch, self.reward_term_names))
         if self._assist is not None:  # the training assist's scale (it may adapt)
             row["assist_scale"] = self._assist.scale
+        if self._blend is not None:  # the start blend's self-paced lower bound
+            row["blend_lo"] = self._blend.lo
         if not math.isnan(row["episode_return"]):
             self._recent_return = row["episode_return"]
         row.update({k: float(v) for k, v in (losses or {}).items()})
@@ -251,6 +265,8 @@ class Run:
     def _payload_now(self, with_training_state: bool = True) -> dict[str, Any]:
         if self._assist is not None:  # a resumed run continues at this scale
             self.extra["assist_scale"] = self._assist.scale
+        if self._blend is not None:  # and at this start blend bound
+            self.extra["blend_lo"] = self._blend.lo
         payload: dict[str, Any] = {
             "loco_checkpoint": ckpt.FORMAT,
             "config": OmegaConf.to_container(self.cfg, resolve=True),
@@ -293,12 +309,12 @@ class Run:
             self._eval_env.close()
 
 
-def _training_assist(collector: Any) -> Any:
-    """The `Assist` of a collector's in-process env (sync collector), else None."""
+def _training_task(collector: Any) -> Any:
+    """The task of a collector's in-process env (sync collector), else None."""
     env = getattr(collector, "env", None)
     while env is not None and not hasattr(env, "task") and hasattr(env, "base_env"):
         env = env.base_env
-    return getattr(getattr(env, "task", None), "assist", None)
+    return getattr(env, "task", None)
 
 
 def _load_named(targets: Mapping[str, Any], states: Mapping[str, Any], what: str) -> None:
@@ -341,8 +357,8 @@ def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -
 def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
     """The env config evaluations use: one world, `cfg.eval_env` merged on top (nested
     keys too: `+eval_env.imitation.max_error=null` leaves the other imitation keys), and a
-    training assist's `adapt` schedule and per-episode `draw` dropped (evaluations measure
-    at a fixed assist)."""
+    training assist's `adapt` schedule and per-episode `draw` and the start blend's
+    curriculum dropped (evaluations measure at a fixed assist and start range)."""
     out = dict(env_cfg)
     if "num_worlds" in out:
         out["num_worlds"] = 1
@@ -351,6 +367,7 @@ def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
     if isinstance(merged.get("assist"), dict):
         merged["assist"].pop("adapt", None)
         merged["assist"].pop("draw", None)
+    merged.pop("reference_init_blend_adapt", None)
     return merged
 
 

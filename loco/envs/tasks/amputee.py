@@ -60,6 +60,9 @@ class AmputeeWalkTask(Task):
         self.mot_peak = np.abs(gain * gear)
         self.prev_x = np.zeros(n)
         self.ref_start = ReferenceStart(cfg, m, body, self.l2m, self.gait)
+        if self.ref_start.curriculum is not None:
+            raise ValueError("env.reference_init_blend_adapt paces starts by the metres walked, "
+                             "which the Walk task measures; AmputeeWalk does not (yet)")
         nm = len(self.mus)
         self.groups = {
             "pelvis": (9, lambda s: s.q["pelvis"]),

@@ -16,7 +16,9 @@ fraction of the way from the standing keyframe's joint angles to the reference p
 velocities scaled with it: 0 is a standing start whose imitation clock begins at the drawn
 phase. ``reference_init_pelvis: true`` also sets the pelvis orientation and its rates from
 the measured pelvis IMU cycle (`loco.envs.tasks.imu`, the same trace as the joints, phase 0
-at left heel strike) before the stance foot is planted. Without it the pelvis stays level
+at left heel strike) before the stance foot is planted. ``reference_init_blend_adapt``
+lowers the blend range's bottom as the walker learns to walk from it
+(`loco.envs.tasks.start_curriculum`). Without it the pelvis stays level
 while the reference's hip adduction swings the legs, and on the 3D body the plant throws the
 pelvis sideways at up to 1.1 m/s (measured: within 0.38 m/s) and forward at up to 2 m/s;
 with it, within 0.75 and 1.8 m/s (session 19). Used by the
@@ -36,6 +38,7 @@ from loco.data.cycle import interp_phase, periodic_derivative
 from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.tasks.imu import load_imu_reference, quat_to_rpy
+from loco.envs.tasks.start_curriculum import blend_curriculum
 
 
 class _InlineGait:
@@ -109,7 +112,11 @@ class ReferenceStart:
         self.prob = float(cfg.get("reference_init", 0.0) or 0.0)
         if not 0.0 <= self.prob <= 1.0:
             raise ValueError(f"env.reference_init={self.prob} is a probability in [0, 1]")
+        self.curriculum = None
         if self.prob <= 0.0:
+            if cfg.get("reference_init_blend_adapt"):
+                raise ValueError("env.reference_init_blend_adapt needs mid-gait starts: set "
+                                 "env.reference_init > 0")
             return
         self.gait = gait if gait is not None else load_gait(cfg)
         self.speed = float(cfg.get("reference_init_speed", 1.2))
@@ -117,6 +124,7 @@ class ReferenceStart:
         self.vel_scale = _scale_range(cfg.get("reference_init_vel_scale", 1.0),
                                       "reference_init_vel_scale")
         self.blend = _scale_range(cfg.get("reference_init_blend", 1.0), "reference_init_blend")
+        self.curriculum = blend_curriculum(cfg, self.blend)  # a self-paced lower bound, maybe
         if self.blend[1] > 1.0:
             raise ValueError(f"env.reference_init_blend={self.blend}: fractions in [0, 1] "
                              "(0: the standing keyframe's pose, 1: the reference pose)")
@@ -169,7 +177,8 @@ class ReferenceStart:
             return rows, phase, np.zeros(0)
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
         ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
-        blend = _draw(rng, self.blend, len(rows))
+        blend = (_draw(rng, self.blend, len(rows)) if self.curriculum is None
+                 else self.curriculum.draw(rng, len(rows)))
         scale = blend * _draw(rng, self.vel_scale, len(rows))
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])

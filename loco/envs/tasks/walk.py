@@ -115,6 +115,7 @@ class WalkTask(Task):
                                   or float(cfg.get("reference_init", 0.0) or 0.0) > 0) else None
         self.ref_start = ReferenceStart(cfg, m, body, self.l2m, gait)
         self.start_phase = np.full(n, np.nan)  # reference phase of a mid-gait start, else NaN
+        self.start_blend = np.full(n, np.nan)  # its blend (`reference_init_blend`), else NaN
         self.tracker = (GaitTracker(cfg, gait, m, body, self.control_dt, n)
                         if self.imitating or observe_phase else None)
         # with a gait clock the IMU reference is the measured cycle read at each world's phase
@@ -149,11 +150,17 @@ class WalkTask(Task):
         rows, phase, blend = self.ref_start.apply(qpos, qvel, self.rng, phase0)
         self.start_phase[idx] = np.nan
         self.start_phase[np.asarray(idx)[rows]] = phase
+        self.start_blend[idx] = np.nan
+        self.start_blend[np.asarray(idx)[rows]] = blend
         if self.tracker is not None:  # the imitation target runs from the start phase
             self.tracker.begin(idx, standing, rows, phase, blend)
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
+        if self.ref_start.curriculum is not None:  # the ended episodes pace the start blend
+            done = self.t[idx] > 0
+            self.ref_start.curriculum.episodes_ended(self.start_blend[idx][done],
+                                                     self.episode_forward(sim, idx)[done])
         super().reset(sim, idx)
         q = self.l2m.compute(sim.buf)
         self.field.reset(idx, self._pose(q)[idx])
