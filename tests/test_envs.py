@@ -686,25 +686,36 @@ def test_a_resumed_run_continues_at_its_adapted_assist_scale(tmp_path):
 
 def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
     """reference_init_blend_adapt: starts draw their blend from [lo, hi], a fraction focus
-    from the band [lo, lo + step]; lo drops by step only when the band's last window
-    episodes averaged target_m forward (other starts and non-reference starts not counted),
-    never below the range's floor; a resumed run's bound is kept; bad settings refused."""
+    from the band [lo, lo + step]; lo drops by step only when rate of the band's last
+    window episodes went target_m forward (other starts and non-reference starts not
+    counted; one long walk does not carry a window), never below the range's floor, and
+    rises below raise_below up to start; a resumed run's bound is kept; bad settings
+    refused."""
     from loco.envs.tasks.start_curriculum import BlendCurriculum
 
-    cur = BlendCurriculum(lo=0.6, floor=0.2, hi=1.0, target_m=2.0, step=0.1, window=3,
-                          focus=0.5)
+    cur = BlendCurriculum(lo=0.6, floor=0.2, hi=1.0, target_m=2.0, rate=0.5, window=4,
+                          step=0.1, focus=0.5, start=0.6, raise_below=0.25)
     b = cur.draw(np.random.default_rng(0), 20000)
     assert b.min() >= 0.6 and b.max() <= 1.0
     band = (b <= 0.7).mean()  # half in the band, plus the whole range's share of it (1/4)
     assert band == pytest.approx(0.5 + 0.5 * 0.25, abs=0.02)
-    cur.episodes_ended(np.array([0.65, 0.9, np.nan, 0.62]), np.array([2.5, 9.0, 9.0, 2.5]))
-    assert cur.lo == 0.6 and cur.forward == [2.5, 2.5]  # the 0.9 and NaN starts not counted
-    cur.episodes_ended(np.array([0.68]), np.array([0.5]))  # band mean 1.83 < 2: stays
-    assert cur.lo == 0.6 and cur.forward == []
-    cur.episodes_ended(np.array([0.61, 0.7, 0.66]), np.array([2.0, 3.0, 2.0]))
+    cur.episodes_ended(np.array([0.65, 0.9, np.nan, 0.62]), np.array([2.5, 9.0, 9.0, 0.5]))
+    assert cur.lo == 0.6 and cur.forward == [2.5, 0.5]  # the 0.9 and NaN starts not counted
+    cur.episodes_ended(np.array([0.68, 0.7]), np.array([30.0, 0.5]))  # mean 8.4 m, 2 of 4
+    assert cur.lo == pytest.approx(0.5) and cur.forward == []  # 2 of 4 reach 2 m: rate met
+    cur.episodes_ended(np.full(4, 0.55), np.array([30.0, 30.0, 1.0, 1.0]))  # 1/2: lowered
+    assert cur.lo == pytest.approx(0.4)
+    cur.episodes_ended(np.full(4, 0.45), np.array([30.0, 1.0, 1.0, 1.0]))  # 1/4: stays
+    assert cur.lo == pytest.approx(0.4)
+    cur.episodes_ended(np.full(4, 0.45), np.array([1.0, 1.0, 1.0, 1.0]))  # 0/4: back up
     assert cur.lo == pytest.approx(0.5)
-    for _ in range(5):
-        cur.episodes_ended(np.full(3, cur.lo), np.full(3, 5.0))
+    cur.episodes_ended(np.full(4, 0.45), np.full(4, 9.0))  # below the band now: not counted
+    assert cur.lo == pytest.approx(0.5) and cur.forward == []
+    for _ in range(2):
+        cur.episodes_ended(np.full(4, cur.lo), np.zeros(4))
+    assert cur.lo == pytest.approx(0.6)  # raises stop at start
+    for _ in range(6):
+        cur.episodes_ended(np.full(4, cur.lo), np.full(4, 5.0))
     assert cur.lo == pytest.approx(0.2)  # the floor
 
     adapt = {"start": 0.5, "target_m": -100.0, "step": 0.25, "window": 2, "focus": 1.0}
@@ -737,7 +748,8 @@ def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
     assert resumed.task.ref_start.curriculum.lo == pytest.approx(0.3)
     for bad, match in (({"start": 0.5}, "target_m"), ({"target_m": 1.0, "stp": 0.1}, "stp"),
                        ({"target_m": 1.0, "start": 1.5}, "start"),
-                       ({"target_m": 1.0, "step": 0.0}, "step")):
+                       ({"target_m": 1.0, "step": 0.0}, "step"),
+                       ({"target_m": 1.0, "rate": 0.3, "raise_below": 0.4}, "raise_below")):
         with pytest.raises((KeyError, ValueError), match=match):
             make_loco_env(env_cfg("walk", 1, reference_init=1.0, reference_init_blend=[0.0, 1.0],
                                   reference_init_blend_adapt=bad), seed=0)

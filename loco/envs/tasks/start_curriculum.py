@@ -1,15 +1,19 @@
 """Self-paced curriculum on the start blend (gait initiation; not in paper 000).
 
-``reference_init_blend_adapt: {start, target_m, step, window, focus}`` with
+``reference_init_blend_adapt: {start, target_m, rate, raise_below, step, window, focus}`` with
 ``reference_init_blend: [floor, hi]``: mid-gait starts draw their blend (0 standing, 1 the
 reference pose; `loco.envs.tasks.reference_start`) from [lo, hi], lo beginning at ``start``;
 a fraction ``focus`` (default 0.5) of them from the frontier band [lo, lo + step] and the
 rest from the whole range, so the starts it already walks from stay in the mix (session 21:
-training only on near-standing starts unlearnt the cycle). Each time the last ``window``
-(10) episodes that began in the band averaged ``target_m`` metres forward or more, lo drops
-by ``step`` (0.05), down to ``floor``: the starts move toward standing only as fast as the
-walker learns to walk from them (in the spirit of `loco.envs.assist`'s ``adapt``). A resumed
-run continues at its checkpoint's lo (``resumed``, set by `loco.loop.run.Run`).
+training only on near-standing starts unlearnt the cycle). Each time a fraction ``rate``
+(0.5) or more of the last ``window`` (20) episodes that began in the band went ``target_m``
+metres forward, lo drops by ``step`` (0.05), down to ``floor``; with ``raise_below`` (a
+fraction) it rises by ``step`` (up to ``start``) when fewer did: the starts move toward
+standing only as fast as the walker learns to walk from them (in the spirit of
+`loco.envs.assist`'s ``adapt``). A success rate, not the mean distance: from a start it
+cannot yet walk from, most episodes fall within 1 m and a few walk 5 m, and a mean over a
+window of 10 passed a 2 m bar by chance (session 22). A resumed run continues at its
+checkpoint's lo (``resumed``, set by `loco.loop.run.Run`).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from typing import Any
 import numpy as np
 
 log = logging.getLogger(__name__)
-KEYS = {"start", "target_m", "step", "window", "focus", "resumed"}
+KEYS = {"start", "target_m", "rate", "raise_below", "step", "window", "focus", "resumed"}
 
 
 @dataclass
@@ -33,10 +37,13 @@ class BlendCurriculum:
     floor: float
     hi: float
     target_m: float
+    rate: float = 0.5
+    raise_below: float | None = None
+    start: float = 1.0  # raises stop here
     step: float = 0.05
-    window: int = 10
+    window: int = 20
     focus: float = 0.5
-    forward: list[float] = field(default_factory=list)  # band episodes not yet averaged
+    forward: list[float] = field(default_factory=list)  # band episodes not yet judged
     episodes: int = 0  # band episodes counted
 
     def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -47,20 +54,25 @@ class BlendCurriculum:
 
     def episodes_ended(self, blends: np.ndarray, forward: np.ndarray) -> None:
         """Finished episodes' start blends (NaN: not a reference start) and forward metres;
-        lowers lo when the band's last ``window`` averaged ``target_m``."""
-        band = np.asarray(blends) <= self.lo + self.step + 1e-12  # NaN compares False
-        self.forward.extend(float(x) for x in np.asarray(forward)[band])
+        lowers lo when ``rate`` of the band's last ``window`` went ``target_m`` (raises it
+        below ``raise_below``)."""
+        blends = np.asarray(blends)
+        band = (blends >= self.lo - 1e-12) & (blends <= self.lo + self.step + 1e-12)
+        self.forward.extend(float(x) for x in np.asarray(forward)[band])  # NaN: never in
         self.episodes += int(band.sum())
         while len(self.forward) >= self.window:
             recent, self.forward = self.forward[:self.window], self.forward[self.window:]
-            mean = float(np.mean(recent))
-            if mean < self.target_m or self.lo <= self.floor:
+            frac, before = float(np.mean(np.asarray(recent) >= self.target_m)), self.lo
+            if frac >= self.rate:
+                self.lo = round(max(self.floor, self.lo - self.step), 6)
+            elif self.raise_below is not None and frac < self.raise_below:
+                self.lo = round(min(self.start, self.lo + self.step), 6)
+            if self.lo == before:
                 continue
-            self.lo = round(max(self.floor, self.lo - self.step), 6)
-            self.forward = []  # the new band is measured afresh
-            log.info("start blend lower bound %.3f (the last %d band episodes averaged %.3g m "
-                     "forward; %d band episodes so far)", self.lo, self.window, mean,
-                     self.episodes)
+            self.forward = []  # the new band is judged afresh
+            log.info("start blend lower bound %.3f (%.0f%% of the last %d band episodes went "
+                     "%.3g m forward; %d band episodes so far)", self.lo, 100 * frac,
+                     self.window, self.target_m, self.episodes)
 
 
 def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> BlendCurriculum | None:
@@ -78,17 +90,22 @@ def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> Ble
                        "of the band's episodes that lowers the bound")
     floor, hi = bounds
     start = float(adapt.get("start", hi))
+    below = adapt.get("raise_below")
     out = BlendCurriculum(lo=start, floor=floor, hi=hi, target_m=float(adapt["target_m"]),
+                          rate=float(adapt.get("rate", 0.5)),
+                          raise_below=None if below is None else float(below), start=start,
                           step=float(adapt.get("step", 0.05)),
-                          window=int(adapt.get("window", 10)),
+                          window=int(adapt.get("window", 20)),
                           focus=float(adapt.get("focus", 0.5)))
     if not floor <= start <= hi:
         raise ValueError(f"env.reference_init_blend_adapt.start={start}: within "
                          f"env.reference_init_blend {list(bounds)} (the bound starts there and "
                          "drops to its low end)")
-    if not (out.step > 0 and out.window >= 1 and 0.0 <= out.focus <= 1.0):
+    fractions = [out.focus, out.rate] + ([] if below is None else [out.raise_below])
+    if not (out.step > 0 and out.window >= 1 and all(0.0 <= f <= 1.0 for f in fractions)
+            and (below is None or out.raise_below < out.rate)):
         raise ValueError(f"env.reference_init_blend_adapt={adapt}: step > 0, window >= 1, "
-                         "focus in [0, 1]")
+                         "focus, rate and raise_below fractions in [0, 1], raise_below < rate")
     if adapt.get("resumed") is not None:
         out.lo = float(np.clip(float(adapt["resumed"]), floor, hi))
     return out
