@@ -659,27 +659,41 @@ def test_a_drawn_assist_gives_each_episode_its_own_springs():
         make_loco_env(env_cfg("walk", 1, assist={**fixed, "draw": [0.8, 0.2]}), seed=0)
 
 
-def test_a_resumed_run_continues_at_its_adapted_assist_scale(tmp_path):
-    """The training assist's scale goes to metrics.csv and checkpoints; a resumed run's
-    training env starts where it was (not at env.assist.scale); evaluations stay fixed."""
+# a sac_vec run on Walk small enough to train and resume in a second or two
+TINY_WALK_RUN = ["+algo=sac_vec", "env=walk", "progress=false", "frames_per_batch=100",
+                 "collector.init_random_frames=100", "buffer.batch_size=8",
+                 "algo.utd_ratio=0.05", "eval_every=0", "algo.actor.hidden=32",
+                 "algo.critic.hidden=32", "env.num_worlds=2", "env.max_episode_steps=20"]
+
+
+@pytest.mark.parametrize("schedule", ["assist", "blend"])
+def test_a_resumed_run_continues_where_its_schedule_was(tmp_path, schedule):
+    """A self-paced schedule's state (the training assist's scale, the start blend's lower
+    bound) goes to metrics.csv and checkpoints; a resumed run's training env starts where it
+    was (not at the configured start); evaluations keep a fixed assist."""
     from conftest import train_in_process
 
     from loco.loop.run import Run
 
-    args = ["+algo=sac_vec", "env=walk", "progress=false", "frames_per_batch=100",
-            "collector.init_random_frames=100", "buffer.batch_size=8", "algo.utd_ratio=0.05",
-            "eval_every=0", "algo.actor.hidden=32", "algo.critic.hidden=32",
-            "env.num_worlds=2", "env.max_episode_steps=20", "+env/assist=lateral",
-            "+env.assist.adapt={target_steps:1,step:0.01,window:1}"]
+    extra, column = {
+        "assist": (["+env/assist=lateral",
+                    "+env.assist.adapt={target_steps:1,step:0.01,window:1}"], "assist_scale"),
+        "blend": (["+env.reference_init=1.0", "+env.reference_init_blend=[0.0,1.0]",
+                   "+env.reference_init_blend_adapt={target_m:-100,step:0.01,window:1,"
+                   "focus:1.0}"], "blend_lo")}[schedule]
+    args = [*TINY_WALK_RUN, *extra]
     run = train_in_process(make_cfg(*args, "total_frames=300"), tmp_path)
-    scales = pd.read_csv(tmp_path / "metrics.csv")["assist_scale"]
-    assert scales.iloc[0] < 1.0 and scales.is_monotonic_decreasing
-    saved = run.extra["assist_scale"]
-    assert saved == pytest.approx(scales.iloc[-1]) and saved < scales.iloc[0]
+    values = pd.read_csv(tmp_path / "metrics.csv")[column]
+    assert values.iloc[0] < 1.0 and values.is_monotonic_decreasing
+    saved = run.extra[column]
+    assert saved == pytest.approx(values.iloc[-1]) and saved < values.iloc[0]
     resumed = Run.open(make_cfg(*args, "total_frames=400", f"resume={tmp_path}"), tmp_path)
     try:
-        assert resumed.env_fn()().task.assist.scale == pytest.approx(saved)
-        assert resumed.env_fn(single_world=True)().task.assist.scale == 1.0
+        task = resumed.env_fn()().task
+        now = task.assist.scale if schedule == "assist" else task.ref_start.curriculum.lo
+        assert now == pytest.approx(saved)
+        if schedule == "assist":
+            assert resumed.env_fn(single_world=True)().task.assist.scale == 1.0
     finally:
         resumed.close()
 
@@ -755,31 +769,6 @@ def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
                                   reference_init_blend_adapt=bad), seed=0)
     with pytest.raises(ValueError, match="reference_init > 0"):
         make_loco_env(env_cfg("walk", 1, reference_init_blend_adapt={"target_m": 1.0}), seed=0)
-
-
-def test_a_resumed_run_continues_at_its_start_blend_bound(tmp_path):
-    """The start blend curriculum's bound goes to metrics.csv and checkpoints, and a
-    resumed run's training env starts at it (not at the curriculum's start)."""
-    from conftest import train_in_process
-
-    from loco.loop.run import Run
-
-    args = ["+algo=sac_vec", "env=walk", "progress=false", "frames_per_batch=100",
-            "collector.init_random_frames=100", "buffer.batch_size=8", "algo.utd_ratio=0.05",
-            "eval_every=0", "algo.actor.hidden=32", "algo.critic.hidden=32",
-            "env.num_worlds=2", "env.max_episode_steps=20", "+env.reference_init=1.0",
-            "+env.reference_init_blend=[0.0,1.0]",
-            "+env.reference_init_blend_adapt={target_m:-100,step:0.01,window:1,focus:1.0}"]
-    run = train_in_process(make_cfg(*args, "total_frames=300"), tmp_path)
-    lo = pd.read_csv(tmp_path / "metrics.csv")["blend_lo"]
-    assert lo.iloc[0] < 1.0 and lo.is_monotonic_decreasing
-    saved = run.extra["blend_lo"]
-    assert saved == pytest.approx(lo.iloc[-1]) and saved < lo.iloc[0]
-    resumed = Run.open(make_cfg(*args, "total_frames=400", f"resume={tmp_path}"), tmp_path)
-    try:
-        assert resumed.env_fn()().task.ref_start.curriculum.lo == pytest.approx(saved)
-    finally:
-        resumed.close()
 
 
 def test_walk_imitation_tracks_the_reference_from_the_start_phase():

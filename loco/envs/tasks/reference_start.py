@@ -124,10 +124,10 @@ class ReferenceStart:
         self.vel_scale = _scale_range(cfg.get("reference_init_vel_scale", 1.0),
                                       "reference_init_vel_scale")
         self.blend = _scale_range(cfg.get("reference_init_blend", 1.0), "reference_init_blend")
-        self.curriculum = blend_curriculum(cfg, self.blend)  # a self-paced lower bound, maybe
         if self.blend[1] > 1.0:
             raise ValueError(f"env.reference_init_blend={self.blend}: fractions in [0, 1] "
                              "(0: the standing keyframe's pose, 1: the reference pose)")
+        self.curriculum = blend_curriculum(cfg, self.blend)  # a self-paced lower bound, maybe
         self.model, self.l2m = model, l2m
         self.feet = np.array([model.geom(g).id for gs in body.feet.values() for g in gs], int)
         slides = [j for j in body.root_joints

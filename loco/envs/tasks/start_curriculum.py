@@ -86,8 +86,8 @@ def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> Ble
         raise KeyError(f"env.reference_init_blend_adapt has unknown keys {sorted(unknown)}; "
                        f"use {sorted(KEYS - {'resumed'})}")
     if "target_m" not in adapt:
-        raise KeyError("env.reference_init_blend_adapt needs target_m: the mean metres forward "
-                       "of the band's episodes that lowers the bound")
+        raise KeyError("env.reference_init_blend_adapt needs target_m: the metres forward a "
+                       "band episode must go (a fraction `rate` of them to lower the bound)")
     floor, hi = bounds
     start = float(adapt.get("start", hi))
     below = adapt.get("raise_below")
