@@ -8,11 +8,12 @@ pelvis oriented as measured, `env.reference_init_pelvis`) in the run's evaluatio
 how many pass 5 m forward, the longest distance. Writes `benchmarks/results/<name>.csv`
 and `.md`; rollouts are kept in `<run>/rollouts/` and reused. Each `--without j1,j2`
 adds rows with those joints' springs and dampers removed (which springs the policy leans on);
-each `--set KEY=VALUE` changes that env key in every episode (e.g. `mjcf=` another scene).
+each `--set KEY=VALUE` changes that env key in every episode (e.g. `mjcf=` another scene);
+`--fade-s T` fades the assist out over each episode's first T s (`env.assist.fade_s`).
 
     python benchmarks/assisted_eval.py <run dir> --checkpoints frames_000100000,best
         [--scales 0,0.1,0.2] [--episodes 10] [--start midgait|standphase] [--name NAME]
-        [--without pelvis_tz,pelvis_list,pelvis_rotation ...] [--set KEY=VALUE ...]
+        [--without pelvis_tz,pelvis_list,pelvis_rotation ...] [--set KEY=VALUE ...] [--fade-s T]
         [--figures]   (each scale's farthest episode per checkpoint: path and IMU figures)
 """
 
@@ -53,6 +54,9 @@ def main() -> None:
                         help="comma-separated joints whose springs a variant removes")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="env key changed for every episode (YAML value), e.g. mjcf=x.xml")
+    parser.add_argument("--fade-s", type=float, default=None,
+                        help="the assist fades out over this many seconds of each episode "
+                             "(env.assist.fade_s; default: the run's own)")
     parser.add_argument("--figures", action="store_true",
                         help="per scale, the farthest episode of each checkpoint: pelvis path "
                              "(paper 000 Fig. 7) and IMU (Fig. 8) in results/figures/")
@@ -68,6 +72,9 @@ def main() -> None:
         raise SystemExit(f"{run}: its env has no env.assist; this measures assisted runs")
     assist.pop("adapt", None)
     assist.pop("draw", None)
+    if args.fade_s is not None:
+        assist["fade_s"] = args.fade_s
+    fade_tag = "" if assist.get("fade_s") is None else f"_fade{assist['fade_s']:g}"
     variants = {"all": set()} | {f"without {w}": set(w.split(",")) for w in args.without}
     rows, farthest = [], {}
     for ck in args.checkpoints.split(","):
@@ -80,7 +87,7 @@ def main() -> None:
                     for kind in ("stiffness", "damping")}}
                 tag = "" if not drop else "_without_" + "_".join(sorted(drop))
                 path = rollout_path(run, f"{args.start}{args.episodes}_assist{scale:.3f}{tag}"
-                                         f"{set_tag}_{ck}")
+                                         f"{fade_tag}{set_tag}_{ck}")
                 if not path.is_file():
                     record_rollout(run, name=path.stem, episodes=args.episodes, checkpoint=ck,
                                    max_steps=1000,
@@ -108,6 +115,7 @@ def main() -> None:
              f"{args.episodes} --start {args.start} --name {args.name}"
              + "".join(f" --without {w}" for w in args.without)
              + "".join(f" --set {kv}" for kv in args.set)
+             + ("" if args.fade_s is None else f" --fade-s {args.fade_s:g}")
              + (" --figures" if args.figures else "") + "`.", "",
              f"{args.episodes} deterministic episodes (10 s limit) from "
              + WORDS[args.start] + " per checkpoint and `env.assist.scale` (0: unassisted).", "",

@@ -659,6 +659,33 @@ def test_a_drawn_assist_gives_each_episode_its_own_springs():
         make_loco_env(env_cfg("walk", 1, assist={**fixed, "draw": [0.8, 0.2]}), seed=0)
 
 
+
+def test_a_fading_assist_helps_only_at_the_start_of_each_episode():
+    """env.assist.fade_s=T: a world's springs are scale * (1 - t / T) of the full assist t
+    seconds into its episode, none from T on, full again after its reset; others keep
+    theirs; a non-positive T is refused."""
+    assist = {"scale": 0.5, "stiffness": {"pelvis_list": 2000.0}, "fade_s": 0.05}
+    env = make_loco_env(env_cfg("walk", 2, assist=assist), seed=0)
+    env.reset()
+    task, a = env.task, env.task.assist
+    j, nu = task.model.joint("pelvis_list").id, task.model.nu
+    action = torch.full((2, nu), 0.05)
+    seen = []
+    for _ in range(7):  # control_dt 0.01: 0, 0.2, ... of the fade, then nothing
+        env._advance(action)
+        a.apply_world(1)
+        seen.append(task.model.jnt_stiffness[j])
+    np.testing.assert_allclose(seen, [1000.0, 800.0, 600.0, 400.0, 200.0, 0.0, 0.0], atol=1e-6)
+    task.reset(env.sim, np.array([0]))  # world 0 starts over: full again, world 1 stays off
+    a.fade_worlds(task.t * task.control_dt)
+    a.apply_world(0)
+    assert task.model.jnt_stiffness[j] == pytest.approx(1000.0)
+    a.apply_world(1)
+    assert task.model.jnt_stiffness[j] == 0.0
+    with pytest.raises(ValueError, match="fade_s"):
+        make_loco_env(env_cfg("walk", 1, assist={**assist, "fade_s": 0}), seed=0)
+
+
 # a sac_vec run on Walk small enough to train and resume in a second or two
 TINY_WALK_RUN = ["+algo=sac_vec", "env=walk", "progress=false", "frames_per_batch=100",
                  "collector.init_random_frames=100", "buffer.batch_size=8",

@@ -12,7 +12,9 @@ algo:
   tau: 0.005
   lr_actor: 3.0e-5          # paper 000 section 3
   lr_critic: 1.0e-4
-  lr_alpha: 3.0e-4
+  lr_alpha: 3.0e-4          # 0 keeps the temperature where it starts (alpha_init, or the
+                            #   pretrained run's; session 23: a continuation's rising alpha
+                            #   unlearnt the gait)
   alpha_init: 1.0
   target_entropy: auto      # auto: -dim A (TorchRL); box: scaled to the action box (-37.2 for
                             #   22 excitations in [0, 1]); or a number

@@ -10,7 +10,10 @@ curriculum of Yu, Turk & Liu 2018 ("Learning symmetric and low-energy locomotion
 37(4)); or ``adapt`` lowers it within one run as the episodes get long (`Assist`).
 ``draw: [lo, hi]`` gives each episode its own assist, ``scale`` times a factor drawn
 uniformly from [lo, hi] at the world's reset (domain randomisation over the support: the
-policy, which does not observe it, must walk under weak springs too). Not in paper 000;
+policy, which does not observe it, must walk under weak springs too). ``fade_s: T`` lets
+each episode's assist fade linearly from its full value at the reset to none at T seconds: a
+helper for gait initiation only (session 23: from standing the walker lifts a foot without
+first shifting its weight over the other, and falls sideways in 0.4 s). Not in paper 000;
 results under an assist are not results of the unassisted body.
 """
 
@@ -25,7 +28,7 @@ import mujoco
 import numpy as np
 
 log = logging.getLogger(__name__)
-KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale", "draw"}
+KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale", "draw", "fade_s"}
 ADAPT_KEYS = {"target_steps", "target_m", "step", "window", "raise_below"}
 
 
@@ -59,20 +62,40 @@ class Assist:
     start: float = 1.0  # the scale raises do not pass
     draw: tuple[float, float] | None = None  # per episode: scale * U(lo, hi)
     factor: np.ndarray = field(default_factory=lambda: np.ones(0))  # per world, with draw
+    fade_s: float | None = None  # seconds over which each episode's assist fades to 0
+    fade: np.ndarray = field(default_factory=lambda: np.ones(0))  # per world, with fade_s
+
+    @property
+    def per_world(self) -> bool:
+        """Whether worlds differ in their springs (``draw`` or ``fade_s``): `apply_world`
+        must then run before each world steps."""
+        return self.draw is not None or self.fade_s is not None
 
     def draw_worlds(self, idx: np.ndarray, n: int, rng: np.random.Generator) -> None:
         """New episodes in worlds ``idx`` (of ``n``): each draws its factor of ``scale``."""
-        if self.draw is None:
+        if not self.per_world:
             return
         if len(self.factor) != n:
-            self.factor = np.ones(n)
-        self.factor[idx] = rng.uniform(*self.draw, len(idx))
+            self.factor, self.fade = np.ones(n), np.ones(n)
+        if self.draw is not None:
+            self.factor[idx] = rng.uniform(*self.draw, len(idx))
+        self.fade[idx] = 1.0
         self._world_rows()
+
+    def fade_worlds(self, seconds: np.ndarray) -> None:
+        """With ``fade_s``: each world's assist at ``seconds`` into its episode, 1 - t / T
+        of its full value (0 from T on); called before every control step."""
+        if self.fade_s is None or len(self.fade) != len(seconds):
+            return
+        fade = np.clip(1.0 - np.asarray(seconds, float) / self.fade_s, 0.0, 1.0)
+        if not np.array_equal(fade, self.fade):
+            self.fade = fade
+            self._world_rows()
 
     def _world_rows(self) -> None:
         """Each world's stiffness and damping values on the assisted joints (computed at
-        draws and scale changes, so `apply_world` on the step path only copies)."""
-        s = self.scale * self.factor[:, None]
+        draws, fades and scale changes, so `apply_world` on the step path only copies)."""
+        s = self.scale * (self.factor * self.fade)[:, None]
         self._rows = (self.base[0][self._j] + s * self.stiffness[self._j],
                       self.base[1][self._d] + s * self.damping[self._d])
 
@@ -174,6 +197,12 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
             raise ValueError(f"env.assist.draw={draw}: [lo, hi] with 0 <= lo <= hi, the range "
                              "of each episode's factor of env.assist.scale")
         out.draw = (lo, hi)
+    fade = assist.get("fade_s")
+    if fade is not None:
+        if not float(fade) > 0:
+            raise ValueError(f"env.assist.fade_s={fade}: seconds > 0 over which each "
+                             "episode's assist fades out (leave it out for a constant assist)")
+        out.fade_s = float(fade)
     # a resumed run's training env continues at the scale its last checkpoint had
     resumed = assist.get("resumed_scale")
     out.set_scale(scale if resumed is None else float(resumed))

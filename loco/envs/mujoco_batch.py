@@ -44,7 +44,7 @@ class MujocoBatchEnv(EnvBase):
         drop_groups(task, task.cfg.get("obs_exclude") or [])
         self.sim = BatchSim(task.model, n, task.control_dt, task.fields,
                             max_qvel=float(task.cfg.get("max_qvel", 200.0)))
-        if task.assist is not None and task.assist.draw is not None:  # per-episode assist
+        if task.assist is not None and task.assist.per_world:  # per-episode assist
             self.sim.before_world = task.assist.apply_world
         self.n_worlds = n
         self.reward_term_names = list(task.reward.names)
@@ -156,6 +156,8 @@ class MujocoBatchEnv(EnvBase):
         """One control step of every world: the ``next`` tensordict and the done mask."""
         action = action.detach().numpy()
         task = self.task
+        if task.assist is not None and task.assist.fade_s is not None:
+            task.assist.fade_worlds(task.t * task.control_dt)
         unstable = self.sim.step(action)
         task.t += 1
         s = task.state(self.sim, action)
