@@ -9,11 +9,13 @@ how many pass 5 m forward, the longest distance. Writes `benchmarks/results/<nam
 and `.md`; rollouts are kept in `<run>/rollouts/` and reused. Each `--without j1,j2`
 adds rows with those joints' springs and dampers removed (which springs the policy leans on);
 each `--set KEY=VALUE` changes that env key in every episode (e.g. `mjcf=` another scene);
-`--fade-s T` fades the assist out over each episode's first T s (`env.assist.fade_s`).
+`--spring JOINT=K` adds a spring (damping K/10) to the assist, `--fade-s T` fades the assist
+out over each episode's first T s (`env.assist.fade_s`).
 
     python benchmarks/assisted_eval.py <run dir> --checkpoints frames_000100000,best
         [--scales 0,0.1,0.2] [--episodes 10] [--start midgait|standphase] [--name NAME]
-        [--without pelvis_tz,pelvis_list,pelvis_rotation ...] [--set KEY=VALUE ...] [--fade-s T]
+        [--without pelvis_tz,pelvis_list,pelvis_rotation ...] [--set KEY=VALUE ...]
+        [--spring JOINT=K ...] [--fade-s T]
         [--figures]   (each scale's farthest episode per checkpoint: path and IMU figures)
 """
 
@@ -54,6 +56,9 @@ def main() -> None:
                         help="comma-separated joints whose springs a variant removes")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="env key changed for every episode (YAML value), e.g. mjcf=x.xml")
+    parser.add_argument("--spring", action="append", default=[], metavar="JOINT=K",
+                        help="adds a spring of stiffness K (and damping K/10) on JOINT to the "
+                             "run's assist, e.g. pelvis_tilt=2000 (held upright)")
     parser.add_argument("--fade-s", type=float, default=None,
                         help="the assist fades out over this many seconds of each episode "
                              "(env.assist.fade_s; default: the run's own)")
@@ -72,9 +77,14 @@ def main() -> None:
         raise SystemExit(f"{run}: its env has no env.assist; this measures assisted runs")
     assist.pop("adapt", None)
     assist.pop("draw", None)
+    for kv in args.spring:
+        joint, k = kv.split("=", 1)
+        assist.setdefault("stiffness", {})[joint] = float(k)
+        assist.setdefault("damping", {})[joint] = float(k) / 10
     if args.fade_s is not None:
         assist["fade_s"] = args.fade_s
-    fade_tag = "" if assist.get("fade_s") is None else f"_fade{assist['fade_s']:g}"
+    fade_tag = ("" if assist.get("fade_s") is None else f"_fade{assist['fade_s']:g}") + "".join(
+        f"_{kv.replace('=', '')}" for kv in args.spring)
     variants = {"all": set()} | {f"without {w}": set(w.split(",")) for w in args.without}
     rows, farthest = [], {}
     for ck in args.checkpoints.split(","):
@@ -115,6 +125,7 @@ def main() -> None:
              f"{args.episodes} --start {args.start} --name {args.name}"
              + "".join(f" --without {w}" for w in args.without)
              + "".join(f" --set {kv}" for kv in args.set)
+             + "".join(f" --spring {kv}" for kv in args.spring)
              + ("" if args.fade_s is None else f" --fade-s {args.fade_s:g}")
              + (" --figures" if args.figures else "") + "`.", "",
              f"{args.episodes} deterministic episodes (10 s limit) from "
