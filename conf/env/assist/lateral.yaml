@@ -7,8 +7,8 @@
 # distance walked, {target_m:3.0,...} (mean forward metres: under the springs a policy can
 # survive a whole episode without walking, session 16); raise_below gives it back.
 # Per episode: +env.assist.draw=[0.0,1.0] (each episode at scale * U(0, 1), drawn at reset).
-# Only at the start: +env.assist.fade_s=1.5 (each episode's assist fades to 0 over 1.5 s; gait
-# initiation help).
+# Only at the start: +env.assist.fade_s=2.0 (each episode's assist fades to 0 over 2 s; a gait
+# initiation help; trained on, the walker came to lean on it: walk_init_fade.md).
 scale: 1.0
 stiffness:            # N/m (pelvis_tz), N m/rad (the rest)
   pelvis_tz: 5000.0
