@@ -1129,3 +1129,22 @@ def test_batch_sim_flags_nan_state_and_warning_counters_and_clips_controls():
     assert sim.unstable.tolist() == [True, False, False] and sim.unstable_count == 3
     with pytest.raises(ValueError, match="multiple"):
         BatchSim(body.model, 1, control_dt=0.0125)
+
+
+def test_reference_init_phase_draws_the_start_phase_from_its_window():
+    """reference_init_phase picks where a start's gait clock begins: a number fixes it, a
+    window [lo, hi] draws from it and wraps past 1 (heel strike); a window longer than the
+    cycle, or reversed, is an error naming the key."""
+    env = make_loco_env(env_cfg("walk", 30, reference_init=1.0, reference_init_blend=0.0,
+                                reference_init_phase=0.3), seed=2)
+    env.reset()
+    np.testing.assert_allclose(env.task.start_phase, 0.3, atol=1e-12)
+    env = make_loco_env(env_cfg("walk", 60, reference_init=1.0,
+                                reference_init_phase=[0.9, 1.1]), seed=2)
+    env.reset()
+    ph = env.task.start_phase
+    assert ((ph >= 0.9) | (ph <= 0.1)).all() and (ph < 0.5).any() and (ph > 0.5).any()
+    for bad in ([0.5, 0.2], [0.0, 1.5]):
+        with pytest.raises(ValueError, match="reference_init_phase"):
+            make_loco_env(env_cfg("walk", 1, reference_init=1.0,
+                                  reference_init_phase=bad), seed=0)

@@ -14,7 +14,10 @@ reference pose (a staggered stance at double support), for a curriculum from mid
 starts down to gait initiation. ``reference_init_blend`` (likewise; default 1) is the
 fraction of the way from the standing keyframe's joint angles to the reference pose, the
 velocities scaled with it: 0 is a standing start whose imitation clock begins at the drawn
-phase. ``reference_init_pelvis: true`` also sets the pelvis orientation and its rates from
+phase. ``reference_init_phase`` (a fraction of the cycle, or [lo, hi] with hi - lo <= 1,
+wrapping past 1; default [0, 1]) is where the start's phase is drawn: a controller's gait
+clock is its own, so a standing start may begin it wherever gait initiation is easiest.
+``reference_init_pelvis: true`` also sets the pelvis orientation and its rates from
 the measured pelvis IMU cycle (`loco.envs.tasks.imu`, the same trace as the joints, phase 0
 at left heel strike) before the stance foot is planted. ``reference_init_blend_adapt``
 lowers the blend range's bottom as the walker learns to walk from it
@@ -83,6 +86,16 @@ def _scale_range(value: Any, key: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _phase_range(value: Any) -> tuple[float, float]:
+    """``reference_init_phase`` as (lo, hi), hi - lo in [0, 1]: a number p is [p, p]."""
+    lo, hi = (value, value) if np.isscalar(value) else tuple(value)
+    lo, hi = float(lo), float(hi)
+    if not (0.0 <= hi - lo <= 1.0 and np.isfinite(lo)):
+        raise ValueError(f"env.reference_init_phase={value}: a cycle fraction or [lo, hi] "
+                         "with 0 <= hi - lo <= 1 (e.g. [0.9, 1.1] wraps past heel strike)")
+    return lo, hi
+
+
 def pelvis_cycle(ref: np.ndarray, n: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Pelvis roll, pitch, yaw [n, 3] over one gait cycle of ``n`` control steps and their
     rates (rad/s), from the IMU reference ``ref`` [T, 3] (the cycle repeated from left heel
@@ -124,6 +137,7 @@ class ReferenceStart:
         self.vel_scale = _scale_range(cfg.get("reference_init_vel_scale", 1.0),
                                       "reference_init_vel_scale")
         self.blend = _scale_range(cfg.get("reference_init_blend", 1.0), "reference_init_blend")
+        self.phase = _phase_range(cfg.get("reference_init_phase", [0.0, 1.0]))
         if self.blend[1] > 1.0:
             raise ValueError(f"env.reference_init_blend={self.blend}: fractions in [0, 1] "
                              "(0: the standing keyframe's pose, 1: the reference pose)")
@@ -172,7 +186,8 @@ class ReferenceStart:
         if self.prob <= 0.0:
             return np.zeros(0, int), np.zeros(0), np.zeros(0)
         rows = np.flatnonzero(rng.random(len(qpos)) < self.prob)
-        phase = rng.random(len(rows))
+        lo, hi = self.phase
+        phase = (lo + (hi - lo) * rng.random(len(rows))) % 1.0  # the default's stream as before
         if not len(rows):
             return rows, phase, np.zeros(0)
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
