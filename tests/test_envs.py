@@ -719,6 +719,8 @@ def test_a_resumed_run_continues_where_its_schedule_was(tmp_path, schedule):
         task = resumed.env_fn()().task
         now = task.assist.scale if schedule == "assist" else task.ref_start.curriculum.lo
         assert now == pytest.approx(saved)
+        if schedule == "blend":  # its band-episode count goes on, not from 0
+            assert task.ref_start.curriculum.episodes == run.extra["blend_episodes"] > 0
         if schedule == "assist":
             assert resumed.env_fn(single_world=True)().task.assist.scale == 1.0
     finally:

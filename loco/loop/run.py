@@ -117,7 +117,10 @@ class Run:
             if isinstance(env_cfg.get("assist"), dict) and "assist_scale" in self.extra:
                 env_cfg["assist"]["resumed_scale"] = float(self.extra["assist_scale"])
             if env_cfg.get("reference_init_blend_adapt") and "blend_lo" in self.extra:
-                env_cfg["reference_init_blend_adapt"]["resumed"] = float(self.extra["blend_lo"])
+                adapt = env_cfg["reference_init_blend_adapt"]
+                adapt["resumed"] = float(self.extra["blend_lo"])
+                adapt["resumed_episodes"] = int(self.extra.get("blend_episodes", 0))
+                adapt["resumed_pending"] = list(self.extra.get("blend_pending", []))
         seed = int(self.cfg.seed) + seed_offset + self.frames
         return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
 
@@ -265,8 +268,10 @@ class Run:
     def _payload_now(self, with_training_state: bool = True) -> dict[str, Any]:
         if self._assist is not None:  # a resumed run continues at this scale
             self.extra["assist_scale"] = self._assist.scale
-        if self._blend is not None:  # and at this start blend bound
+        if self._blend is not None:  # and at this start blend bound, its counts kept
             self.extra["blend_lo"] = self._blend.lo
+            self.extra["blend_episodes"] = self._blend.episodes
+            self.extra["blend_pending"] = list(self._blend.forward)
         payload: dict[str, Any] = {
             "loco_checkpoint": ckpt.FORMAT,
             "config": OmegaConf.to_container(self.cfg, resolve=True),

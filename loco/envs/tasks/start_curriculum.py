@@ -13,7 +13,8 @@ standing only as fast as the walker learns to walk from them (in the spirit of
 `loco.envs.assist`'s ``adapt``). A success rate, not the mean distance: from a start it
 cannot yet walk from, most episodes fall within 1 m and a few walk 5 m, and a mean over a
 window of 10 passed a 2 m bar by chance (session 22). A resumed run continues at its
-checkpoint's lo (``resumed``, set by `loco.loop.run.Run`).
+checkpoint's lo, band-episode count and not yet judged band episodes (``resumed``,
+``resumed_episodes``, ``resumed_pending``, set by `loco.loop.run.Run`).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from typing import Any
 import numpy as np
 
 log = logging.getLogger(__name__)
-KEYS = {"start", "target_m", "rate", "raise_below", "step", "window", "focus", "resumed"}
+RESUME = {"resumed", "resumed_episodes", "resumed_pending"}  # set by Run at resume, not users
+KEYS = {"start", "target_m", "rate", "raise_below", "step", "window", "focus"} | RESUME
 
 
 @dataclass
@@ -84,7 +86,7 @@ def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> Ble
     unknown = set(adapt) - KEYS
     if unknown:
         raise KeyError(f"env.reference_init_blend_adapt has unknown keys {sorted(unknown)}; "
-                       f"use {sorted(KEYS - {'resumed'})}")
+                       f"use {sorted(KEYS - RESUME)}")
     if "target_m" not in adapt:
         raise KeyError("env.reference_init_blend_adapt needs target_m: the metres forward a "
                        "band episode must go (a fraction `rate` of them to lower the bound)")
@@ -108,4 +110,6 @@ def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> Ble
                          "focus, rate and raise_below fractions in [0, 1], raise_below < rate")
     if adapt.get("resumed") is not None:
         out.lo = float(np.clip(float(adapt["resumed"]), floor, hi))
+        out.episodes = int(adapt.get("resumed_episodes") or 0)
+        out.forward = [float(x) for x in adapt.get("resumed_pending") or []]
     return out
