@@ -1150,3 +1150,33 @@ def test_reference_init_phase_draws_the_start_phase_from_its_window():
         with pytest.raises(ValueError, match="reference_init_phase"):
             make_loco_env(env_cfg("walk", 1, reference_init=1.0,
                                   reference_init_phase=bad), seed=0)
+
+
+def test_a_velocity_paced_start_curriculum_lowers_the_start_speed_not_the_pose():
+    """reference_init_blend_adapt.paces=velocity: starts keep their pose blend (1: the
+    reference pose) and draw their velocity scale from [lo, hi]; lo drops as the band's
+    episodes go target_m, so the starts come to rest while the pose stays the reference's;
+    an unknown `paces` is an error naming it."""
+    adapt = {"start": 0.5, "target_m": -100.0, "step": 0.25, "window": 2, "focus": 1.0,
+             "paces": "velocity"}
+    kw = dict(reference_init=1.0, reference_init_vel_scale=[0.0, 1.0],
+              reference_init_blend_adapt=adapt, max_episode_steps=3)
+    env = make_loco_env(env_cfg("walk", 4, **kw), seed=0)
+    full = make_loco_env(env_cfg("walk", 4, reference_init=1.0), seed=0)
+    env.reset()
+    full.reset()
+    task, rs = env.task, env.task.ref_start
+    np.testing.assert_allclose(task.start_blend, 1.0)
+    np.testing.assert_allclose(task.start_phase, full.task.start_phase)  # the same starts
+    assert ((task.start_paced >= 0.5) & (task.start_paced <= 0.75)).all()
+    ratio = env.sim.buf["qvel"][:, rs.v_adr] / full.sim.buf["qvel"][:, rs.v_adr]
+    moving = np.abs(full.sim.buf["qvel"][:, rs.v_adr]) > 1e-3
+    for w in range(4):  # the reference velocities scaled by the drawn scale
+        np.testing.assert_allclose(ratio[w][moving[w]], task.start_paced[w], rtol=1e-9)
+    zero = torch.zeros(env.action_spec.shape)
+    env.rollout(7, lambda td: td.set("action", zero), break_when_any_done=False)
+    assert rs.curriculum.lo == pytest.approx(0.0) and rs.curriculum.episodes >= 4
+    assert (task.start_paced <= 0.25).all()
+    with pytest.raises(ValueError, match="paces=speed"):
+        make_loco_env(env_cfg("walk", 1, **{**kw, "reference_init_blend_adapt": {
+            **adapt, "paces": "speed"}}), seed=0)

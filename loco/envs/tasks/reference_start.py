@@ -21,7 +21,8 @@ clock is its own, so a standing start may begin it wherever gait initiation is e
 the measured pelvis IMU cycle (`loco.envs.tasks.imu`, the same trace as the joints, phase 0
 at left heel strike) before the stance foot is planted. ``reference_init_blend_adapt``
 lowers the blend range's bottom as the walker learns to walk from it
-(`loco.envs.tasks.start_curriculum`). Without it the pelvis stays level
+(`loco.envs.tasks.start_curriculum`; with its ``paces: velocity``, the velocity scale's
+bottom instead). Without it the pelvis stays level
 while the reference's hip adduction swings the legs, and on the 3D body the plant throws the
 pelvis sideways at up to 1.1 m/s (measured: within 0.38 m/s) and forward at up to 2 m/s;
 with it, within 0.75 and 1.8 m/s (session 19). Used by the
@@ -126,6 +127,7 @@ class ReferenceStart:
         if not 0.0 <= self.prob <= 1.0:
             raise ValueError(f"env.reference_init={self.prob} is a probability in [0, 1]")
         self.curriculum = None
+        self.paced = np.zeros(0)  # per start row of the last `apply`: the curriculum's scale
         if self.prob <= 0.0:
             if cfg.get("reference_init_blend_adapt"):
                 raise ValueError("env.reference_init_blend_adapt needs mid-gait starts: set "
@@ -141,7 +143,8 @@ class ReferenceStart:
         if self.blend[1] > 1.0:
             raise ValueError(f"env.reference_init_blend={self.blend}: fractions in [0, 1] "
                              "(0: the standing keyframe's pose, 1: the reference pose)")
-        self.curriculum = blend_curriculum(cfg, self.blend)  # a self-paced lower bound, maybe
+        self.curriculum = blend_curriculum(  # a self-paced lower bound, maybe
+            cfg, {"blend": self.blend, "velocity": self.vel_scale})
         self.model, self.l2m = model, l2m
         self.feet = np.array([model.geom(g).id for gs in body.feet.values() for g in gs], int)
         slides = [j for j in body.root_joints
@@ -189,12 +192,17 @@ class ReferenceStart:
         lo, hi = self.phase
         phase = (lo + (hi - lo) * rng.random(len(rows))) % 1.0  # the default's stream as before
         if not len(rows):
+            self.paced = np.zeros(0)
             return rows, phase, np.zeros(0)
         pos, vel = (np.asarray(a) for a in self.gait.at_phase((phase + phase0) % 1.0))
         ty, vx = self.l2m.root_q[1], self.l2m.root_v[0]
-        blend = (_draw(rng, self.blend, len(rows)) if self.curriculum is None
-                 else self.curriculum.draw(rng, len(rows)))
-        scale = blend * _draw(rng, self.vel_scale, len(rows))
+        paces = None if self.curriculum is None else self.curriculum.paces
+        blend = (self.curriculum.draw(rng, len(rows)) if paces == "blend"
+                 else _draw(rng, self.blend, len(rows)))
+        speed = (self.curriculum.draw(rng, len(rows)) if paces == "velocity"
+                 else _draw(rng, self.vel_scale, len(rows)))
+        self.paced = speed if paces == "velocity" else blend  # what the curriculum judges
+        scale = blend * speed
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])
             qpos[i, self.q_adr] = (pos[r, self.cols] if blend[r] == 1.0 else qpos[i, self.q_adr]

@@ -15,6 +15,11 @@ cannot yet walk from, most episodes fall within 1 m and a few walk 5 m, and a me
 window of 10 passed a 2 m bar by chance (session 22). A resumed run continues at its
 checkpoint's lo, band-episode count and not yet judged band episodes (``resumed``,
 ``resumed_episodes``, ``resumed_pending``, set by `loco.loop.run.Run`).
+
+``paces: velocity`` paces the start's velocity scale instead (over the
+``reference_init_vel_scale`` range, the blend drawn from its own): the 3D walker of session
+23 walks from the reference pose at half speed (3 of 10) but falls from it at rest, as from
+standing (session 24), so gait initiation is first of all starting from rest.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 RESUME = {"resumed", "resumed_episodes", "resumed_pending"}  # set by Run at resume, not users
-KEYS = {"start", "target_m", "rate", "raise_below", "step", "window", "focus"} | RESUME
+KEYS = {"start", "target_m", "rate", "raise_below", "step", "window", "focus", "paces"} | RESUME
 
 
 @dataclass
@@ -45,6 +50,7 @@ class BlendCurriculum:
     step: float = 0.05
     window: int = 20
     focus: float = 0.5
+    paces: str = "blend"  # or "velocity": which start scale lo bounds
     forward: list[float] = field(default_factory=list)  # band episodes not yet judged
     episodes: int = 0  # band episodes counted
 
@@ -77,9 +83,11 @@ class BlendCurriculum:
                      self.window, self.target_m, self.episodes)
 
 
-def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> BlendCurriculum | None:
-    """The curriculum of ``cfg.reference_init_blend_adapt`` over ``bounds`` (the
-    ``reference_init_blend`` range), None without one."""
+def blend_curriculum(cfg: Mapping[str, Any],
+                     ranges: Mapping[str, tuple[float, float]]) -> BlendCurriculum | None:
+    """The curriculum of ``cfg.reference_init_blend_adapt`` over the range of the start
+    scale it paces (``ranges``: "blend" the ``reference_init_blend`` range, "velocity" the
+    ``reference_init_vel_scale`` one), None without one."""
     adapt = dict(cfg.get("reference_init_blend_adapt") or {})
     if not adapt:
         return None
@@ -87,10 +95,15 @@ def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> Ble
     if unknown:
         raise KeyError(f"env.reference_init_blend_adapt has unknown keys {sorted(unknown)}; "
                        f"use {sorted(KEYS - RESUME)}")
+    paces = str(adapt.get("paces", "blend"))
+    if paces not in ranges:
+        raise ValueError(f"env.reference_init_blend_adapt.paces={paces}: one of "
+                         f"{sorted(ranges)} (the start scale whose lower bound it lowers)")
+    key = {"blend": "reference_init_blend", "velocity": "reference_init_vel_scale"}[paces]
     if "target_m" not in adapt:
         raise KeyError("env.reference_init_blend_adapt needs target_m: the metres forward a "
                        "band episode must go (a fraction `rate` of them to lower the bound)")
-    floor, hi = bounds
+    floor, hi = ranges[paces]
     start = float(adapt.get("start", hi))
     below = adapt.get("raise_below")
     out = BlendCurriculum(lo=start, floor=floor, hi=hi, target_m=float(adapt["target_m"]),
@@ -98,10 +111,10 @@ def blend_curriculum(cfg: Mapping[str, Any], bounds: tuple[float, float]) -> Ble
                           raise_below=None if below is None else float(below), start=start,
                           step=float(adapt.get("step", 0.05)),
                           window=int(adapt.get("window", 20)),
-                          focus=float(adapt.get("focus", 0.5)))
+                          focus=float(adapt.get("focus", 0.5)), paces=paces)
     if not floor <= start <= hi:
         raise ValueError(f"env.reference_init_blend_adapt.start={start}: within "
-                         f"env.reference_init_blend {list(bounds)} (the bound starts there and "
+                         f"env.{key} {list(ranges[paces])} (the bound starts there and "
                          "drops to its low end)")
     fractions = [out.focus, out.rate] + ([] if below is None else [out.raise_below])
     if not (out.step > 0 and out.window >= 1 and all(0.0 <= f <= 1.0 for f in fractions)

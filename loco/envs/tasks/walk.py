@@ -116,6 +116,7 @@ class WalkTask(Task):
         self.ref_start = ReferenceStart(cfg, m, body, self.l2m, gait)
         self.start_phase = np.full(n, np.nan)  # reference phase of a mid-gait start, else NaN
         self.start_blend = np.full(n, np.nan)  # its blend (`reference_init_blend`), else NaN
+        self.start_paced = np.full(n, np.nan)  # the scale its start curriculum paces, else NaN
         self.tracker = (GaitTracker(cfg, gait, m, body, self.control_dt, n)
                         if self.imitating or observe_phase else None)
         # with a gait clock the IMU reference is the measured cycle read at each world's phase
@@ -152,6 +153,8 @@ class WalkTask(Task):
         self.start_phase[np.asarray(idx)[rows]] = phase
         self.start_blend[idx] = np.nan
         self.start_blend[np.asarray(idx)[rows]] = blend
+        self.start_paced[idx] = np.nan
+        self.start_paced[np.asarray(idx)[rows]] = self.ref_start.paced
         if self.tracker is not None:  # the imitation target runs from the start phase
             self.tracker.begin(idx, standing, rows, phase, blend)
         return qpos, qvel, act
@@ -159,7 +162,7 @@ class WalkTask(Task):
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
         if self.ref_start.curriculum is not None:  # the ended episodes pace the start blend
             done = self.t[idx] > 0
-            self.ref_start.curriculum.episodes_ended(self.start_blend[idx][done],
+            self.ref_start.curriculum.episodes_ended(self.start_paced[idx][done],
                                                      self.episode_forward(sim, idx)[done])
         super().reset(sim, idx)
         q = self.l2m.compute(sim.buf)
