@@ -44,7 +44,7 @@ class MujocoBatchEnv(EnvBase):
         drop_groups(task, task.cfg.get("obs_exclude") or [])
         self.sim = BatchSim(task.model, n, task.control_dt, task.fields,
                             max_qvel=float(task.cfg.get("max_qvel", 200.0)))
-        if task.assist is not None and task.assist.per_world:  # per-world assist (fading)
+        if task.assist is not None and task.assist.per_world:  # per-world springs (draw, fade_s)
             self.sim.before_world = task.assist.apply_world
         self.n_worlds = n
         self.reward_term_names = list(task.reward.names)

@@ -160,7 +160,7 @@ class WalkTask(Task):
         return qpos, qvel, act
 
     def reset(self, sim: BatchSim, idx: np.ndarray) -> None:
-        if self.ref_start.curriculum is not None:  # the ended episodes pace the start blend
+        if self.ref_start.curriculum is not None:  # ended episodes pace the start blend or speed
             done = self.t[idx] > 0
             self.ref_start.curriculum.episodes_ended(self.start_paced[idx][done],
                                                      self.episode_forward(sim, idx)[done])
