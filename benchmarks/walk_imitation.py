@@ -39,7 +39,8 @@ REWARD = [*ws.WALK[1:], *[f"~env.reward.terms.{t}" for t in DROPPED],
 EVAL_START = {"standing": ["+eval_env.reference_init=0.0"],
               "midgait": ["+eval_env.reference_init=1.0"],
               "rest": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_vel_scale=0.0"],
-              "standphase": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_blend=0.0"]}
+              "standphase": ["+eval_env.reference_init=1.0", "+eval_env.reference_init_blend=0.0",
+                             "+eval_env.reference_init_vel_blend=true"]}
 START_WORDS = {"standing": "standing", "midgait": "mid-gait starts",
                "rest": "the reference pose at rest",
                "standphase": "standing, the imitation clock at a random phase"}
@@ -49,7 +50,8 @@ STARTS = {"standing": {"reference_init": 0.0},
                       "reference_init_blend": 1.0},
           "rest": {"reference_init": 1.0, "reference_init_vel_scale": 0.0,
                    "reference_init_blend": 1.0},
-          "standphase": {"reference_init": 1.0, "reference_init_blend": 0.0},
+          "standphase": {"reference_init": 1.0, "reference_init_blend": 0.0,
+                         "reference_init_vel_blend": True},  # at rest, whatever the run's
           # mid-gait with the pelvis oriented as measured (`env.reference_init_pelvis`; the
           # run's own setting under "midgait"), to measure runs trained before it existed
           "midgait_pelvis": {"reference_init": 1.0, "reference_init_vel_scale": 1.0,

@@ -1180,3 +1180,25 @@ def test_a_velocity_paced_start_curriculum_lowers_the_start_speed_not_the_pose()
     with pytest.raises(ValueError, match="paces=speed"):
         make_loco_env(env_cfg("walk", 1, **{**kw, "reference_init_blend_adapt": {
             **adapt, "paces": "speed"}}), seed=0)
+
+
+def test_reference_init_vel_blend_false_keeps_the_gait_speed_at_the_standing_pose():
+    """reference_init_vel_blend=false: a blend-0 start has the standing pose (as with the
+    default) but the reference's joint velocities and pelvis speed, unscaled by the blend;
+    with the default the same start is at rest."""
+    kw = dict(reference_init=1.0, reference_init_blend=0.0, reference_init_phase=0.3)
+    moving = make_loco_env(env_cfg("walk", 3, reference_init_vel_blend=False, **kw), seed=4)
+    still = make_loco_env(env_cfg("walk", 3, **kw), seed=4)
+    full = make_loco_env(env_cfg("walk", 3, reference_init=1.0, reference_init_phase=0.3),
+                         seed=4)
+    for e in (moving, still, full):
+        e.reset()
+    rs = moving.task.ref_start
+    np.testing.assert_allclose(moving.sim.buf["qpos"][:, rs.q_adr],
+                               still.sim.buf["qpos"][:, rs.q_adr], atol=1e-12)
+    np.testing.assert_allclose(moving.sim.buf["qvel"][:, rs.v_adr],
+                               full.sim.buf["qvel"][:, rs.v_adr], atol=1e-12)
+    assert np.abs(full.sim.buf["qvel"][:, rs.v_adr]).max() > 0.1
+    np.testing.assert_allclose(still.sim.buf["qvel"][:, rs.v_adr], 0.0, atol=1e-12)
+    vx = rs.l2m.root_v[0]
+    assert (moving.sim.buf["qvel"][:, vx] > 0.3).all()  # carried forward (stance foot planted)

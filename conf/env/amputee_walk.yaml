@@ -24,6 +24,8 @@ reference_init_vel_scale: 1.0  # scale of such a start's velocities (or [lo, hi]
                             #   0: the reference pose at rest)
 reference_init_blend: 1.0   # fraction of the way from the standing pose to the reference pose
                             #   (or [lo, hi]); velocities scale with it (0: standing)
+reference_init_vel_blend: true  # false: velocities at the velocity scale whatever the blend
+                            #   (blend 0: the standing pose moving at the gait's speed)
 reference_init_phase: [0.0, 1.0]  # where a start's phase is drawn (cycle fraction or [lo, hi],
                             #   wrapping past 1; phase 0: left heel strike)
 reference_init_pelvis: false  # true: the pelvis at the measured roll/pitch/yaw and rates of the

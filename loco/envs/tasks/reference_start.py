@@ -14,9 +14,13 @@ reference pose (a staggered stance at double support), for a curriculum from mid
 starts down to gait initiation. ``reference_init_blend`` (likewise; default 1) is the
 fraction of the way from the standing keyframe's joint angles to the reference pose, the
 velocities scaled with it: 0 is a standing start whose imitation clock begins at the drawn
-phase. ``reference_init_phase`` (a fraction of the cycle, or [lo, hi] with hi - lo <= 1,
-wrapping past 1; default [0, 1]) is where the start's phase is drawn: a controller's gait
-clock is its own, so a standing start may begin it wherever gait initiation is easiest.
+phase. ``reference_init_vel_blend: false`` leaves the velocities at the velocity scale alone,
+whatever the blend: a blend-0 start is then the standing pose moving with the gait's speed
+(a push from behind at the cycle's phase), to teach a first step with momentum before the
+momentum is taken away (session 25). ``reference_init_phase`` (a fraction of the cycle, or
+[lo, hi] with hi - lo <= 1, wrapping past 1; default [0, 1]) is where the start's phase is
+drawn: a controller's gait clock is its own, so a standing start may begin it wherever gait
+initiation is easiest.
 ``reference_init_pelvis: true`` also sets the pelvis orientation and its rates from
 the measured pelvis IMU cycle (`loco.envs.tasks.imu`, the same trace as the joints, phase 0
 at left heel strike) before the stance foot is planted. ``reference_init_blend_adapt``
@@ -140,6 +144,7 @@ class ReferenceStart:
                                       "reference_init_vel_scale")
         self.blend = _scale_range(cfg.get("reference_init_blend", 1.0), "reference_init_blend")
         self.phase = _phase_range(cfg.get("reference_init_phase", [0.0, 1.0]))
+        self.vel_blend = bool(cfg.get("reference_init_vel_blend", True))
         if self.blend[1] > 1.0:
             raise ValueError(f"env.reference_init_blend={self.blend}: fractions in [0, 1] "
                              "(0: the standing keyframe's pose, 1: the reference pose)")
@@ -202,7 +207,7 @@ class ReferenceStart:
         speed = (self.curriculum.draw(rng, len(rows)) if paces == "velocity"
                  else _draw(rng, self.vel_scale, len(rows)))
         self.paced = speed if paces == "velocity" else blend  # what the curriculum judges
-        scale = blend * speed
+        scale = blend * speed if self.vel_blend else speed
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])
             qpos[i, self.q_adr] = (pos[r, self.cols] if blend[r] == 1.0 else qpos[i, self.q_adr]
