@@ -66,6 +66,11 @@ def main() -> None:
                         help="per scale, the farthest episode of each checkpoint: pelvis path "
                              "(paper 000 Fig. 7) and IMU (Fig. 8) in results/figures/")
     args = parser.parse_args()
+    for flag, given in (("--set", args.set), ("--spring", args.spring)):
+        bad = [kv for kv in given if "=" not in kv or not kv.split("=", 1)[0]]
+        if bad:
+            parser.error(f"{flag} {bad[0]!r}: give KEY=VALUE (e.g. "
+                         + ("mjcf=x.xml)" if flag == "--set" else "pelvis_tilt=2000)"))
     changed = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
     # rollouts under changed env keys get their own files
     set_tag = ("_set" + hashlib.sha1(repr(sorted(changed.items())).encode()).hexdigest()[:8]

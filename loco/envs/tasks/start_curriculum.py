@@ -78,8 +78,9 @@ class BlendCurriculum:
             if self.lo == before:
                 continue
             self.forward = []  # the new band is judged afresh
-            log.info("start blend lower bound %.3f (%.0f%% of the last %d band episodes went "
-                     "%.3g m forward; %d band episodes so far)", self.lo, 100 * frac,
+            log.info("start %s lower bound %.3f (%.0f%% of the last %d band episodes went "
+                     "%.3g m forward; %d band episodes so far)",
+                     "speed" if self.paces == "velocity" else "blend", self.lo, 100 * frac,
                      self.window, self.target_m, self.episodes)
 
 
