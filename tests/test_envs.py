@@ -1182,6 +1182,27 @@ def test_a_velocity_paced_start_curriculum_lowers_the_start_speed_not_the_pose()
             **adapt, "paces": "speed"}}), seed=0)
 
 
+def test_judge_at_counts_only_band_episodes_at_the_named_poses():
+    """reference_init_blend_adapt.judge_at=[0, 0.3] with paces=velocity: starts still draw
+    their blend over the whole range, but only those with a blend in [0, 0.3] carry their
+    speed to the curriculum (the rest NaN: trained on, never judged); a bad range is an
+    error naming the key."""
+    adapt = {"start": 0.5, "target_m": 2.0, "step": 0.25, "window": 2, "focus": 1.0,
+             "paces": "velocity", "judge_at": [0.0, 0.3]}
+    kw = dict(reference_init=1.0, reference_init_vel_scale=[0.0, 1.0],
+              reference_init_blend=[0.0, 1.0], reference_init_blend_adapt=adapt)
+    env = make_loco_env(env_cfg("walk", 16, **kw), seed=1)
+    env.reset()
+    task = env.task
+    judged = task.start_blend <= 0.3
+    assert judged.any() and (~judged).any()  # both kinds drawn
+    assert np.isnan(task.start_paced[~judged]).all()
+    assert ((task.start_paced[judged] >= 0.5) & (task.start_paced[judged] <= 0.75)).all()
+    with pytest.raises(ValueError, match="judge_at"):
+        make_loco_env(env_cfg("walk", 1, **{**kw, "reference_init_blend_adapt": {
+            **adapt, "judge_at": [0.4, 0.1]}}), seed=0)
+
+
 def test_reference_init_vel_blend_false_keeps_the_gait_speed_at_the_standing_pose():
     """reference_init_vel_blend=false: a blend-0 start has the standing pose (as with the
     default) but the reference's joint velocities and pelvis speed, unscaled by the blend;

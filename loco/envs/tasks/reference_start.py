@@ -206,7 +206,11 @@ class ReferenceStart:
                  else _draw(rng, self.blend, len(rows)))
         speed = (self.curriculum.draw(rng, len(rows)) if paces == "velocity"
                  else _draw(rng, self.vel_scale, len(rows)))
-        self.paced = speed if paces == "velocity" else blend  # what the curriculum judges
+        if self.curriculum is not None:  # what the curriculum judges (NaN: not judged)
+            self.paced = (self.curriculum.judged(speed, blend) if paces == "velocity"
+                          else self.curriculum.judged(blend, speed))
+        else:
+            self.paced = blend
         scale = blend * speed if self.vel_blend else speed
         for r, i in enumerate(rows):
             clearance = self._lowest(qpos[i])

@@ -20,6 +20,11 @@ checkpoint's lo, band-episode count and not yet judged band episodes (``resumed`
 ``reference_init_vel_scale`` range, the blend drawn from its own): the 3D walker of session
 23 walks from the reference pose at half speed (3 of 10) but falls from it at rest, as from
 standing (session 24), so gait initiation is first of all starting from rest.
+
+``judge_at: [lo, hi]`` judges only band episodes whose other start scale (the blend, with
+``paces: velocity``) lies in [lo, hi], while starts are still drawn over its whole range: a
+speed curriculum judged over every pose moved on while the standing pose lagged (session 25,
+`benchmarks/results/walk_push_speed.md`); judged at the standing end it waits for that pose.
 """
 
 from __future__ import annotations
@@ -33,7 +38,8 @@ import numpy as np
 
 log = logging.getLogger(__name__)
 RESUME = {"resumed", "resumed_episodes", "resumed_pending"}  # set by Run at resume, not users
-KEYS = {"start", "target_m", "rate", "raise_below", "step", "window", "focus", "paces"} | RESUME
+KEYS = ({"start", "target_m", "rate", "raise_below", "step", "window", "focus", "paces",
+         "judge_at"} | RESUME)
 
 
 @dataclass
@@ -51,6 +57,7 @@ class BlendCurriculum:
     window: int = 20
     focus: float = 0.5
     paces: str = "blend"  # or "velocity": which start scale lo bounds
+    judge_at: tuple[float, float] | None = None  # the other scale's range that is judged
     forward: list[float] = field(default_factory=list)  # band episodes not yet judged
     episodes: int = 0  # band episodes counted
 
@@ -59,6 +66,15 @@ class BlendCurriculum:
         band = min(self.lo + self.step, self.hi)
         top = np.where(rng.random(n) < self.focus, band, self.hi)
         return self.lo + rng.random(n) * (top - self.lo)
+
+    def judged(self, paced: np.ndarray, other: np.ndarray) -> np.ndarray:
+        """The paced scale of starts the curriculum judges, NaN for those whose other scale
+        lies outside ``judge_at`` (drawn and trained on, never counted)."""
+        if self.judge_at is None:
+            return paced
+        lo, hi = self.judge_at
+        other = np.asarray(other)
+        return np.where((other >= lo - 1e-12) & (other <= hi + 1e-12), paced, np.nan)
 
     def episodes_ended(self, blends: np.ndarray, forward: np.ndarray) -> None:
         """Finished episodes' start blends (NaN: not a reference start) and forward metres;
@@ -113,6 +129,14 @@ def blend_curriculum(cfg: Mapping[str, Any],
                           step=float(adapt.get("step", 0.05)),
                           window=int(adapt.get("window", 20)),
                           focus=float(adapt.get("focus", 0.5)), paces=paces)
+    judge = adapt.get("judge_at")
+    if judge is not None:
+        judge = tuple(float(x) for x in judge)
+        if len(judge) != 2 or not 0.0 <= judge[0] <= judge[1]:
+            raise ValueError(f"env.reference_init_blend_adapt.judge_at={list(judge)}: [lo, hi] "
+                             "with 0 <= lo <= hi, the range of the other start scale (the "
+                             "blend with paces: velocity) whose band episodes are judged")
+        out.judge_at = judge
     if not floor <= start <= hi:
         raise ValueError(f"env.reference_init_blend_adapt.start={start}: within "
                          f"env.{key} {list(ranges[paces])} (the bound starts there and "
