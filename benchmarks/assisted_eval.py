@@ -22,14 +22,13 @@ out over each episode's first T s (`env.assist.fade_s`).
 from __future__ import annotations
 
 import argparse
-import hashlib
 import platform
 from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 import walk_survival as ws
-import yaml
+from env_sets import key_values, sets_tag
 from walk_imitation import STARTS
 
 OUT = ws.OUT
@@ -66,15 +65,9 @@ def main() -> None:
                         help="per scale, the farthest episode of each checkpoint: pelvis path "
                              "(paper 000 Fig. 7) and IMU (Fig. 8) in results/figures/")
     args = parser.parse_args()
-    for flag, given in (("--set", args.set), ("--spring", args.spring)):
-        bad = [kv for kv in given if "=" not in kv or not kv.split("=", 1)[0]]
-        if bad:
-            parser.error(f"{flag} {bad[0]!r}: give KEY=VALUE (e.g. "
-                         + ("mjcf=x.xml)" if flag == "--set" else "pelvis_tilt=2000)"))
-    changed = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
-    # rollouts under changed env keys get their own files
-    set_tag = ("_set" + hashlib.sha1(repr(sorted(changed.items())).encode()).hexdigest()[:8]
-               if changed else "")
+    changed = key_values(parser, "--set", args.set, "mjcf=x.xml")
+    key_values(parser, "--spring", args.spring, "pelvis_tilt=2000")
+    set_tag = sets_tag(changed)  # rollouts under changed env keys get their own files
     run = Path(args.run)
     cfg = OmegaConf.load(run / "config.yaml")
     assist = OmegaConf.to_container(cfg.env.get("assist") or {}, resolve=True)

@@ -17,11 +17,10 @@ in `<run>/rollouts/` and reused (session 25: the 3D walkers need speed, not pose
 from __future__ import annotations
 
 import argparse
-import hashlib
 import platform
 from pathlib import Path
 
-import yaml
+from env_sets import key_values, sets_tag
 
 OUT = Path(__file__).resolve().parent / "results"
 
@@ -53,10 +52,7 @@ def main() -> None:
                         help="env key changed in every episode (YAML value), e.g. mjcf=x.xml")
     parser.add_argument("--name", default=None)
     args = parser.parse_args()
-    bad = [kv for kv in args.set if "=" not in kv or not kv.split("=", 1)[0]]
-    if bad:
-        parser.error(f"--set {bad[0]!r}: give KEY=VALUE (e.g. mjcf=x.xml)")
-    changed = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
+    changed = key_values(parser, "--set", args.set, "mjcf=x.xml")
     try:
         blends = [float(b) for b in args.blends.split(",")]
         speeds = [float(v) for v in args.speeds.split(",")]
@@ -68,8 +64,7 @@ def main() -> None:
     assist = OmegaConf.to_container(OmegaConf.load(run / "config.yaml").env.get("assist")
                                     or {}, resolve=True)
     name = args.name or f"{run.parent.name}_{args.checkpoint}_start_grid"
-    tag = ("_set" + hashlib.sha1(repr(sorted(changed.items())).encode()).hexdigest()[:8]
-           if changed else "")
+    tag = sets_tag(changed)
     rows = []
     for b in blends:
         for v in speeds:
