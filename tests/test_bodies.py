@@ -349,3 +349,37 @@ def test_elastic_mapping_fits_the_elastic_tendon_curves_better():
     rigid, elastic = map_muscle(m, lr), map_muscle_elastic(m, lr)
     assert passive_rms(elastic) < 0.3 * passive_rms(rigid)
     assert LMIN < elastic.range[0] < elastic.range[1] < LMAX
+
+
+def test_foot_contact_gives_the_model_of_the_edited_scene(tmp_path):
+    """env.foot_contact={condim: 4, friction: [0.8, 0.02, 0.0001]} on the generated 3D scene
+    gives the model of the scene file with its foot class edited that way (sessions 23-25's
+    torsional feet): the same contact arrays and the same steps; bad keys and values named."""
+    from loco.envs.tasks.base import load_task_body
+
+    src = Path(__file__).resolve().parents[1] / "assets/models/gait14dof22musc_et.xml"
+    text = src.read_text()
+    old = 'condim="3" friction="0.8 0.005 0.0001"'
+    assert text.count(old) == 1  # the foot class
+    edited = tmp_path / "torsion.xml"
+    edited.write_text(text.replace(old, 'condim="4" friction="0.8 0.02 0.0001"'))
+    spec = {"condim": 4, "friction": [0.8, 0.02, 0.0001]}
+    body = load_task_body({"body": "gait14dof22musc_et", "foot_contact": spec})
+    ref = load_task_body({"body": "gait14dof22musc_et", "mjcf": str(edited)})
+    plain = load_task_body({"body": "gait14dof22musc_et"})
+    np.testing.assert_array_equal(body.model.geom_condim, ref.model.geom_condim)
+    np.testing.assert_array_equal(body.model.geom_friction, ref.model.geom_friction)
+    assert (plain.model.geom_condim != ref.model.geom_condim).any()
+    runs = []
+    for m in (body.model, ref.model):
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        d.qvel[0] = 1.0  # moving forward on planted feet: torsion and sliding both act
+        for _ in range(200):
+            mujoco.mj_step(m, d)
+        runs.append(d.qpos.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+    for bad, match in (({"condim": 2}, "condim=2"), ({"friction": [0.8, -1, 0]}, "friction"),
+                       ({"torsion": 0.02}, "unknown keys")):
+        with pytest.raises((KeyError, ValueError), match=match):
+            load_task_body({"body": "gait14dof22musc_et", "foot_contact": bad})

@@ -5,6 +5,7 @@ task: amputee_walk
 body: transfemoral_amputee  # assets/models/bodies/<body>.yaml (or a path to your own)
 terrain: flat               # flat | uneven (paper 002 Table 2.3 terrain)
 mjcf: null                  # override the scene file (e.g. transfemoral_amputee_strong.xml)
+foot_contact: null          # e.g. {condim:4,friction:[0.8,0.02,0.0001]}: torsional friction on the feet (loco/envs/foot_contact.py)
 max_qvel: 500.0            # |qvel| above this ends a world's episode as unstable (random prosthesis commands reach ~140 rad/s)
 obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
 obs_norm: false            # standardise observations by fixed task statistics (loco.envs.obs_norm;

@@ -5,6 +5,7 @@ task: walk
 body: gait14dof22musc       # assets/models/bodies/<body>.yaml (or a path to your own)
 terrain: flat               # flat | uneven (a key of the body YAML's `mjcf:` map)
 mjcf: null                  # override the scene file (bring your own body)
+foot_contact: null          # e.g. {condim:4,friction:[0.8,0.02,0.0001]}: torsional friction on the feet (loco/envs/foot_contact.py)
 max_qvel: 200.0            # |qvel| above this ends a world's episode as unstable (finite blow-ups)
 obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
 obs_norm: false            # standardise observations by fixed task statistics (loco.envs.obs_norm;

@@ -20,6 +20,7 @@ import yaml
 
 from loco.envs.assist import apply_assist
 from loco.envs.body import BodySpec, load_body
+from loco.envs.foot_contact import apply_foot_contact
 from loco.envs.sim import BatchSim
 from loco.paths import assets_dir
 from loco.rewards import RewardSpec
@@ -30,7 +31,8 @@ GroupFn = Callable[[SimpleNamespace], np.ndarray]
 def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
     """Body named by ``cfg.body`` (a YAML in assets/models/bodies/ or a path) on ``cfg.terrain``.
 
-    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model.
+    ``cfg.mjcf`` (optional) overrides the scene file, for a bring-your-own model;
+    ``cfg.foot_contact`` (optional) sets the feet's contact (`loco.envs.foot_contact`).
     """
     models = assets_dir() / "models"
     name = str(cfg.get("body", "gait14dof22musc"))
@@ -47,7 +49,9 @@ def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
         if terrain not in scenes:
             raise KeyError(f"body {name} has no {terrain!r} scene; choose from {list(scenes)}")
         mjcf = models / scenes[terrain]
-    return load_body(mjcf, raw)
+    body = load_body(mjcf, raw)
+    apply_foot_contact(body.model, body.foot_geoms, cfg.get("foot_contact"))
+    return body
 
 
 class Task:
