@@ -5,6 +5,7 @@ env:
   body: gait14dof22musc_et
   terrain: flat
   mjcf: runs/torsion/gait14dof22musc_et_torsion.xml
+  foot_contact: null
   max_qvel: 200.0
   obs_exclude:
   - v_tgt
@@ -107,7 +108,7 @@ logger:
 seed: 0
 device: auto
 num_threads: 1
-total_frames: 600000
+total_frames: 1500000
 frames_per_batch: 500
 eval_every: 10000
 eval_episodes: 5
