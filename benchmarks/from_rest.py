@@ -8,8 +8,10 @@ imitation clock at phase 0; one episode, as the policy and physics are determini
 joint angles, the pelvis as measured there, the clock at a phase drawn from the run's
 `env.reference_init_phase`: what `start_grid.py`'s (0, 0) cell runs). Per episode: when the
 pelvis passed 5 m forward (difficulty 1's target sits 5 m straight ahead), its lateral
-offset there, how near it came to the target, the steps taken. Writes
-`benchmarks/results/<name>.csv`, `.md` and `_paths.png`; rollouts stay in `<run>/rollouts/`.
+offset there, how near it came to the target, the steps taken; and the pelvis IMU of the
+keyframe episode against the participant's over its first 5 s (paper 000 Fig. 8, RMSE).
+Writes `benchmarks/results/<name>.csv`, `.md`, `_paths.png` and `_imu.png`;
+rollouts stay in `<run>/rollouts/`.
 
     python benchmarks/from_rest.py <run dir> --checkpoint frames_000890000
         [--episodes 20] [--noise 0.02] [--set KEY=VALUE ...] [--name NAME]
@@ -74,14 +76,14 @@ def main() -> None:
               "keyframe_noise": ({**keyframe, "init_noise": args.noise}, args.episodes),
               "standing_clock": (base, args.episodes)}
     tag = sets_tag(changed)
-    rows, paths = [], {}
+    rows, paths, loaded = [], {}, {}
     for start, (overrides, n) in starts.items():
         noise = f"_n{args.noise:g}" if start == "keyframe_noise" else ""
         path = rollout_path(run, f"rest_{start}{noise}{n}{tag}_{args.checkpoint}")
         if not path.is_file():
             record_rollout(run, name=path.stem, episodes=n, checkpoint=args.checkpoint,
                            max_steps=1000, env_overrides=overrides)
-        r = load_rollout(path)
+        r = loaded[start] = load_rollout(path)
         for i in range(n):
             xy = r.episode("ground_xy", i)
             xy = xy - xy[0]
@@ -119,6 +121,15 @@ def main() -> None:
                      f"| {g.t_5m_s.mean():.2f} | {lat.mean():.2f} (max {lat.max():.2f}) "
                      f"| {g.nearest_target_m.mean():.2f} | {g.foot_steps.mean():.1f} |")
     lines += ["", f"Pelvis paths: `{name}_paths.png`; per episode: `{name}.csv`."]
+    try:  # paper 000 Fig. 8 on the keyframe episode
+        imu = gait.imu_table({"keyframe": loaded["keyframe"]}).iloc[0]
+        gait.imu_tracking({"keyframe": loaded["keyframe"]}, save=OUT / f"{name}_imu.png")
+        lines += ["", "Pelvis IMU of the keyframe episode vs the participant over the first "
+                  f"{imu.steps * loaded['keyframe'].dt:.0f} s, RMSE: roll "
+                  f"{imu.rmse_roll_deg:.1f} deg, pitch {imu.rmse_pitch_deg:.1f} deg, yaw "
+                  f"{imu.rmse_yaw_deg:.1f} deg (`{name}_imu.png`)."]
+    except ValueError as e:  # a body without the IMU sensor
+        lines += ["", f"No IMU comparison: {e}"]
     (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
