@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from env_sets import key_values, sets_tag
-from start_grid import cell_overrides
+from start_grid import cell_overrides, run_assist
 
 OUT = Path(__file__).resolve().parent / "results"
 TARGET = np.array([5.0, 0.0])  # difficulty 1, sink_r [5, 5]: the target 5 m straight ahead
@@ -44,7 +44,6 @@ def episode_row(xy: np.ndarray, dt: float, steps: int) -> dict:
 def main() -> None:
     import matplotlib
     import pandas as pd
-    from omegaconf import OmegaConf
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -63,11 +62,7 @@ def main() -> None:
     parser.add_argument("--name", default=None)
     args = parser.parse_args()
     changed = key_values(parser, "--set", args.set, "mjcf=x.xml")
-    run = Path(args.run)
-    if not (run / "config.yaml").is_file():
-        parser.error(f"{run} has no config.yaml: give a run folder (runs/<name>/seed0)")
-    assist = OmegaConf.to_container(OmegaConf.load(run / "config.yaml").env.get("assist")
-                                    or {}, resolve=True)
+    run, assist = run_assist(parser, args.run)
     name = args.name or f"{run.parent.name}_{args.checkpoint}_from_rest"
     base = cell_overrides(0.0, 0.0, assist, changed)
     keyframe = {**{k: v for k, v in base.items() if not k.startswith("reference_init")},

@@ -35,9 +35,20 @@ def cell_overrides(blend: float, speed: float, assist: dict | None, changed: dic
             "reference_init_pelvis": True, **off, **changed}
 
 
+def run_assist(parser: argparse.ArgumentParser, path: str) -> tuple[Path, dict]:
+    """The run folder ``path`` (a parser error if it has no config.yaml) and its training
+    assist's config ({} without one), which the grid's episodes switch off."""
+    from omegaconf import OmegaConf
+
+    run = Path(path)
+    if not (run / "config.yaml").is_file():
+        parser.error(f"{run} has no config.yaml: give a run folder (runs/<name>/seed0)")
+    assist = OmegaConf.load(run / "config.yaml").env.get("assist")
+    return run, OmegaConf.to_container(assist, resolve=True) if assist else {}
+
+
 def main() -> None:
     import pandas as pd
-    from omegaconf import OmegaConf
 
     from loco.analysis import gait
     from loco.analysis.rollout import load_rollout, record_rollout, rollout_path
@@ -58,11 +69,7 @@ def main() -> None:
         speeds = [float(v) for v in args.speeds.split(",")]
     except ValueError as e:
         parser.error(f"--blends and --speeds are comma-separated numbers: {e}")
-    run = Path(args.run)
-    if not (run / "config.yaml").is_file():
-        parser.error(f"{run} has no config.yaml: give a run folder (runs/<name>/seed0)")
-    assist = OmegaConf.to_container(OmegaConf.load(run / "config.yaml").env.get("assist")
-                                    or {}, resolve=True)
+    run, assist = run_assist(parser, args.run)
     name = args.name or f"{run.parent.name}_{args.checkpoint}_start_grid"
     tag = sets_tag(changed)
     rows = []
