@@ -7,7 +7,7 @@ imitation clock at phase 0; one episode, as the policy and physics are determini
 ``--episodes`` draws), and ``standing_clock`` the start blend 0 at speed 0 (the standing
 joint angles, the pelvis as measured there, the clock at a phase drawn from the run's
 `env.reference_init_phase`: what `start_grid.py`'s (0, 0) cell runs). Per episode: when the
-pelvis passed 5 m forward (difficulty 1's target sits 5 m straight ahead), its lateral
+pelvis passed the target (difficulty 1's, `sink_r` ahead: 5 m by default), its lateral
 offset there, how near it came to the target, the steps taken; and the pelvis IMU of the
 keyframe episode against the participant's over its first 5 s (paper 000 Fig. 8, RMSE).
 Writes `benchmarks/results/<name>.csv`, `.md`, `_paths.png` and `_imu.png`;
@@ -28,22 +28,23 @@ from env_sets import key_values, sets_tag
 from start_grid import cell_overrides, run_assist
 
 OUT = Path(__file__).resolve().parent / "results"
-TARGET = np.array([5.0, 0.0])  # difficulty 1, sink_r [5, 5]: the target 5 m straight ahead
 
 
-def episode_row(xy: np.ndarray, dt: float, steps: int) -> dict:
-    """The bar's figures of one pelvis path ``xy`` [T, 2] (from its start)."""
-    past = np.flatnonzero(xy[:, 0] >= TARGET[0])
+def episode_row(xy: np.ndarray, dt: float, steps: int, target: np.ndarray) -> dict:
+    """The bar's figures of one pelvis path ``xy`` [T, 2] (from its start); ``target`` the
+    target's (forward, left) position, straight ahead."""
+    past = np.flatnonzero(xy[:, 0] >= target[0])
     at = int(past[0]) if len(past) else None
     return {"seconds": len(xy) * dt, "forward_m": float(xy[-1, 0]),
-            "past_5m": at is not None, "t_5m_s": np.nan if at is None else at * dt,
-            "lateral_at_5m": np.nan if at is None else float(xy[at, 1]),
-            "nearest_target_m": float(np.hypot(*(xy - TARGET).T).min()), "foot_steps": steps}
+            "past_target": at is not None, "t_target_s": np.nan if at is None else at * dt,
+            "lateral_at_target": np.nan if at is None else float(xy[at, 1]),
+            "nearest_target_m": float(np.hypot(*(xy - target).T).min()), "foot_steps": steps}
 
 
 def main() -> None:
     import matplotlib
     import pandas as pd
+    from omegaconf import OmegaConf
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -63,6 +64,12 @@ def main() -> None:
     args = parser.parse_args()
     changed = key_values(parser, "--set", args.set, "mjcf=x.xml")
     run, assist = run_assist(parser, args.run)
+    env = OmegaConf.load(run / "config.yaml").env
+    sink = [float(r) for r in env.get("sink_r", [5.0, 5.0])]
+    if env.get("difficulty") != 1 or sink[0] != sink[1]:
+        parser.error(f"{run}: env.difficulty={env.get('difficulty')}, env.sink_r={sink}; the "
+                     "bar is a fixed target straight ahead (difficulty 1, sink_r [r, r])")
+    target = np.array([sink[0], 0.0])
     name = args.name or f"{run.parent.name}_{args.checkpoint}_from_rest"
     base = cell_overrides(0.0, 0.0, assist, changed)
     keyframe = {**{k: v for k, v in base.items() if not k.startswith("reference_init")},
@@ -84,7 +91,7 @@ def main() -> None:
             xy = xy - xy[0]
             paths.setdefault(start, []).append(xy)
             rows.append({"start": start, "episode": i,
-                         **episode_row(xy, r.dt, len(gait.foot_steps(r, i)))})
+                         **episode_row(xy, r.dt, len(gait.foot_steps(r, i)), target)})
     df = pd.DataFrame(rows)
     df.to_csv(OUT / f"{name}.csv", index=False, float_format="%.3f")
 
@@ -93,27 +100,29 @@ def main() -> None:
     for ax, (start, xys) in zip(np.atleast_1d(axes), paths.items()):
         for xy in xys:
             ax.plot(xy[:, 0], xy[:, 1], lw=0.8)
-        ax.plot(*TARGET, "r*", ms=12)
+        ax.plot(*target, "r*", ms=12)
         ax.set(title=start, ylabel="left (m)", ylim=(-1.5, 1.5), aspect="equal")
     np.atleast_1d(axes)[-1].set_xlabel("forward (m)")
     fig.tight_layout()
     fig.savefig(OUT / f"{name}_paths.png", dpi=110)
 
+    d = target[0]
     cmd = (f"python benchmarks/from_rest.py {args.run} --checkpoint {args.checkpoint} "
            f"--episodes {args.episodes} --noise {args.noise:g}"
            + "".join(f" --set {kv}" for kv in args.set) + f" --name {name}")
-    lines = [f"# Walking 5 m to the target from standing at rest ({name})", "",
+    lines = [f"# Walking {d:g} m to the target from standing at rest ({name})", "",
              f"Machine: {platform.machine()}. Command: `{cmd}`.", "",
              "Deterministic, unassisted episodes of up to 10 s (`benchmarks/from_rest.py`). "
-             "Per start: episodes, past 5 m forward, mean seconds, mean time to 5 m, mean "
-             "and largest |lateral offset| at 5 m, mean nearest approach to the target, "
-             "mean foot steps.", "",
-             "| start | episodes | past 5 m | mean s | t to 5 m (s) | abs lateral at 5 m (m) "
-             "| nearest to target (m) | foot steps |", "|---|---|---|---|---|---|---|---|"]
+             f"Per start: episodes, past the target ({d:g} m forward), mean seconds, mean "
+             "time to it, mean and largest |lateral offset| there, mean nearest approach "
+             "to the target, mean foot steps.", "",
+             f"| start | episodes | past {d:g} m | mean s | t to {d:g} m (s) "
+             "| abs lateral there (m) | nearest to target (m) | foot steps |",
+             "|---|---|---|---|---|---|---|---|"]
     for start, g in df.groupby("start", sort=False):
-        lat = g.lateral_at_5m.abs()
-        lines.append(f"| {start} | {len(g)} | {int(g.past_5m.sum())} | {g.seconds.mean():.2f} "
-                     f"| {g.t_5m_s.mean():.2f} | {lat.mean():.2f} (max {lat.max():.2f}) "
+        lat = g.lateral_at_target.abs()
+        lines.append(f"| {start} | {len(g)} | {int(g.past_target.sum())} | {g.seconds.mean():.2f} "
+                     f"| {g.t_target_s.mean():.2f} | {lat.mean():.2f} (max {lat.max():.2f}) "
                      f"| {g.nearest_target_m.mean():.2f} | {g.foot_steps.mean():.1f} |")
     lines += ["", f"Pelvis paths: `{name}_paths.png`; per episode: `{name}.csv`."]
     try:  # paper 000 Fig. 8 on the keyframe episode
