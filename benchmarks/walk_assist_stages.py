@@ -25,9 +25,9 @@ import walk_survival as ws
 
 ROOT, OUT = ws.ROOT, ws.OUT
 # the walker's recipe (walk_imitation_et_planar_lowexc_noup_ft340_noet.md) on the 3D body
-RECIPE = ["env.body=gait14dof22musc_et", "+env.imitation.max_error=0.4",
-          "+env.imitation.alpha_vel=1.0",
-          "+env.imitation.joints=[hip_flexion_r,hip_adduction_r,knee_angle_r,ankle_angle_r,"
+RECIPE = ["env.body=gait14dof22musc_et", "env.imitation.max_error=0.4",
+          "env.imitation.alpha_vel=1.0",
+          "env.imitation.joints=[hip_flexion_r,hip_adduction_r,knee_angle_r,ankle_angle_r,"
           "hip_flexion_l,hip_adduction_l,knee_angle_l,ankle_angle_l]",
           "+eval_env.imitation.max_error=null", "checkpoint.snapshots=true",
           "algo.init_excitation=[" + ",".join(["0.05"] * 22) + "]",

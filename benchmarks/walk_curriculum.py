@@ -73,7 +73,7 @@ def stage_overrides(stage: str, workdir: Path, kind: str = "imu",
                f"algo.pretrained={workdir / 'stage1'}", "collector.init_random_frames=0",
                "algo.critic_warmup_frames=5000"]
         if reference_init:
-            out += [f"+env.reference_init={reference_init}", "+eval_env.reference_init=0.0"]
+            out += [f"env.reference_init={reference_init}", "+eval_env.reference_init=0.0"]
     return [f"env={env}" if o == "env=walk" else o for o in out] + list(extra)
 
 

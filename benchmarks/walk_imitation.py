@@ -34,7 +34,7 @@ DROPPED = ("alive", "footstep", "velocity_cost", "effort_cost")
 REWARD = [*ws.WALK[1:], *[f"~env.reward.terms.{t}" for t in DROPPED],
           "+env.reward.terms.stand_alive=1.0", "+env.reward.terms.imitation_pos=0.6",
           "+env.reward.terms.imitation_vel=0.6", "+env.reward.terms.upright_progress=100.0",
-          "+env.observe_phase=true"]
+          "env.observe_phase=true"]
 # eval_env overrides per --eval-start (module docs)
 EVAL_START = {"standing": ["+eval_env.reference_init=0.0"],
               "midgait": ["+eval_env.reference_init=1.0"],
@@ -63,7 +63,7 @@ def overrides(reference_init: float, extra: list[str], env: str = "walk",
               eval_start: str = "standing") -> list[str]:
     return [*ws.COMMON, *ws.SAC_VEC, f"env={env}", *REWARD,
             *EVAL_START[eval_start], *ws.LADDER_HP,
-            "algo.target_entropy=box", f"+env.reference_init={reference_init}", *extra]
+            "algo.target_entropy=box", f"env.reference_init={reference_init}", *extra]
 
 
 def snapshot_curve(run_dir, name: str, episodes: int = 10, extra: str | None = None) -> list[str]:

@@ -17,6 +17,8 @@ eval_episodes: 5
 eval_env: {}              # env overrides for evaluations, e.g. +eval_env.reference_init=0.0
 checkpoint_every: 5000    # frames between checkpoints (0: only at the end)
 resume: null              # path of a run folder to continue
+stages: []                # a staged run: [{name, frames, set: {env: ..., algo: ...}, start,
+                          #   replay, curricula, milestone_episodes}] (loco/loop/stages.py)
 checkpoint:
   buffer: stop            # replay buffer too: stop (at the end and at Ctrl-C/SIGTERM), true (every
                           #   checkpoint; large), false (never); an off-policy resume needs it

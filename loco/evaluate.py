@@ -80,6 +80,8 @@ def load_policy(run: str | Path, checkpoint: str = "auto", device: str = "cpu"
     payload = load_file(ckpt_dir / f"{checkpoint}.pt")
     check_same_config(OmegaConf.create(payload["config"]), cfg, f"{checkpoint}.pt",
                       int(payload["frames"]))
+    if payload.get("stage_config"):  # a staged run: the config of the stage it was taken in
+        cfg = OmegaConf.create(payload["stage_config"])
     recipe = import_object(cfg.algo.recipe)
     env = make_env(cfg.env, seed=int(cfg.seed) + 2_000_003, env_state=payload["env_state"])
     stage = payload.get("extra", {}).get("stage")

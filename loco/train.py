@@ -39,7 +39,7 @@ def _main(cfg: DictConfig) -> float:
 def main() -> None:
     """Fail fast, before Hydra makes a run folder, when no algorithm is named."""
     args = sys.argv[1:]
-    named = any(a.split("=")[0].lstrip("+~") in ("algo", "resume") for a in args)
+    named = any(a.split("=")[0].lstrip("+~") in ("algo", "experiment", "resume") for a in args)
     asks_hydra = any(a.startswith("-") for a in args)
     if not named and not asks_hydra:
         print(_no_algo_message(), file=sys.stderr)

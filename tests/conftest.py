@@ -13,7 +13,7 @@ from omegaconf import DictConfig
 
 from loco.imports import import_object
 from loco.loop.config import register_resolvers
-from loco.loop.run import Run
+from loco.loop.run import Run, train_run
 from loco.paths import conf_dir
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,13 +30,9 @@ def make_cfg(*overrides: str) -> DictConfig:
 
 
 def train_in_process(cfg: DictConfig, run_dir: Path) -> Run:
-    """Run `cfg.algo.recipe` into `run_dir` without Hydra's job machinery."""
-    run = Run.open(cfg, run_dir)
-    try:
-        import_object(cfg.algo.recipe).train(cfg, run)
-    finally:
-        run.close()
-    return run
+    """Run `cfg.algo.recipe` into `run_dir` (stage by stage for a staged run) without
+    Hydra's job machinery."""
+    return train_run(import_object(cfg.algo.recipe), Run.open(cfg, run_dir))
 
 
 def loco_cli(module: str, *args: str, cwd: Path | None = None, timeout: float = 300, **kw):

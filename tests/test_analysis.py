@@ -211,7 +211,7 @@ def test_notebook_runs_headless(sweep, tmp_path, name):
 IMITATE = ["+algo=sac_vec", "env=walk", "progress=false", "eval_every=0",
            "frames_per_batch=100", "collector.init_random_frames=100", "buffer.batch_size=16",
            "algo.actor.hidden=32", "algo.critic.hidden=32", "env.num_worlds=2",
-           "total_frames=100", "+env.observe_phase=true", "+env.reference_init=1.0",
+           "total_frames=100", "env.observe_phase=true", "env.reference_init=1.0",
            "+env.reward.terms.imitation_pos=1.0"]
 
 
@@ -222,7 +222,7 @@ def test_imitation_terminations_record_the_phase_and_error_an_episode_ended_at(t
     from loco.analysis.terminations import imitation_terminations, summary_lines
 
     run = tmp_path / "run"
-    train_in_process(make_cfg(*IMITATE, "+env.imitation.max_error=0.1"), run)
+    train_in_process(make_cfg(*IMITATE, "env.imitation.max_error=0.1"), run)
     t = imitation_terminations(run, worlds=6, max_steps=40)
     period = 110 * t.control_dt  # the reference cycle: 110 control steps
     want = (t.start_phase + t.steps * t.control_dt / period) % 1.0

@@ -269,9 +269,10 @@ def test_step_advance_pays_a_touchdown_its_forward_advance_only_while_upright():
     base = MujocoBatchEnv(task, seed=0)
     base.reset()
     sim = base.sim
-    feet = task._feet_xy(sim.buf["xpos"]).copy()
-    assert task.touch_xy == pytest.approx(feet)  # the reset stance is the first touchdown
-    task.touch_xy[:, 0] -= [0.3, 0.1]  # right foot: last touchdown 0.3 m behind, 0.1 m right
+    step = task.piece("Stepping")
+    feet = step._feet_xy(sim.buf["xpos"]).copy()
+    assert step.touch_xy == pytest.approx(feet)  # the reset stance is the first touchdown
+    step.touch_xy[:, 0] -= [0.3, 0.1]  # right foot: last touchdown 0.3 m behind, 0.1 m right
     task.contact[:] = [[False, True], [False, True], [True, True]]  # world 2: no touchdown
     adr = task.body.model.sensor_adr[task.body.model.sensor("grf_r").id]
     sim.buf["sensordata"][:, adr + 2] = 0.5 * task.l2m.weight
@@ -282,8 +283,8 @@ def test_step_advance_pays_a_touchdown_its_forward_advance_only_while_upright():
     assert task.reward.compute(s)[:, 0] == pytest.approx([expected, 0.0, 0.0], abs=1e-5)
     assert expected == pytest.approx(0.3, abs=0.05)  # difficulty 1: the target is ahead
     task.commit(s)
-    assert task.touch_xy[:2, 0] == pytest.approx(feet[:2, 0])  # the new touchdowns
-    assert task.touch_xy[2, 0] == pytest.approx(feet[2, 0] - [0.3, 0.1])  # no touchdown
+    assert step.touch_xy[:2, 0] == pytest.approx(feet[:2, 0])  # the new touchdowns
+    assert step.touch_xy[2, 0] == pytest.approx(feet[2, 0] - [0.3, 0.1])  # no touchdown
 
 
 def test_upright_progress_pays_metres_toward_the_target_while_upright():
@@ -305,7 +306,7 @@ def test_imitation_speed_averages_forward_speed_from_the_reset_and_gates_falls()
     task = build_task(cfg)
     base = MujocoBatchEnv(task, seed=0)
     base.reset()
-    assert task.speed.avg == pytest.approx(0.0, abs=1e-6)  # a standing reset: 0 m/s
+    assert task.piece("SpeedTerm").avg == pytest.approx(0.0, abs=1e-6)  # a standing reset: 0 m/s
     base.sim.buf["qvel"][:, 0] = [1.0, -0.5, 1.0]  # pelvis_tx: forward, backward, forward
     task.height0[2] = 10.0  # world 2 is "fallen" (pelvis below 0.9 of its start height)
     s = task.state(base.sim, np.zeros((3, 22)))
@@ -321,8 +322,8 @@ def test_imitation_speed_averages_forward_speed_from_the_reset_and_gates_falls()
                                          abs=1e-6)
     task.commit(s2)
     task.reset(base.sim, np.array([1]))  # a partial reset restarts that world's average
-    assert task.speed.avg[1] == pytest.approx(0.0, abs=1e-6)
-    assert task.speed.avg[0] == pytest.approx(s2.speed_raw[0])
+    assert task.piece("SpeedTerm").avg[1] == pytest.approx(0.0, abs=1e-6)
+    assert task.piece("SpeedTerm").avg[0] == pytest.approx(s2.speed_raw[0])
     with pytest.raises(ValueError, match="speed_tau"):
         build_task(env_cfg("walk", 1, reward={"terms": {"imitation_speed": 1.0}},
                            imitation={"speed_tau": 0.0}))
@@ -510,7 +511,7 @@ def test_imitation_onset_eases_the_target_from_the_start_pose_to_the_gait():
     np.testing.assert_allclose(s["imit_q_ref"], np.asarray(q_ref)[:, tr.cols], atol=1e-9)
     np.testing.assert_allclose(s["imit_qd_ref"], np.asarray(qd_ref)[:, tr.cols], atol=1e-9)
     state = task.state(env.sim, np.zeros((4, env.action_spec.shape[-1])))
-    np.testing.assert_allclose(state.speed_ref, task.speed.ref * b, atol=1e-9)
+    np.testing.assert_allclose(state.speed_ref, task.piece("SpeedTerm").ref * b, atol=1e-9)
     off = make_loco_env(env_cfg("walk", 4, reference_init=1.0, observe_phase=True,
                                 reward={"terms": terms}), seed=6)
     assert "onset" not in off.task.group_sizes
@@ -540,7 +541,7 @@ def test_assist_adds_joint_springs_and_dampers_to_the_model():
     cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral")
     assert cfg.env.assist.stiffness.pelvis_list > 0 and cfg.env.assist.scale == 1.0
     for bad, match in (({"stiffness": {"nope": 1.0}}, "no joint 'nope'"),
-                       ({"stifness": {}}, "unknown keys"), ({"scale": -1.0}, "scale")):
+                       ({"stifness": {}}, "stifness"), ({"scale": -1.0}, "scale")):
         with pytest.raises((KeyError, ValueError), match=match):
             make_loco_env(env_cfg("walk", 1, assist=bad), seed=0)
 
@@ -564,7 +565,7 @@ def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
     assert task.model.jnt_stiffness[j.id] == pytest.approx(300.0)
     assert task.model.dof_damping[j.dofadr[0]] == pytest.approx(3.0)
     env.reset()  # no world has stepped: nothing counted
-    assert a.scale == pytest.approx(0.3) and a.lengths == []
+    assert a.scale == pytest.approx(0.3) and a.pacer.pending == []
     task.t[:] = 6
     env.reset()  # both worlds end 6-step episodes: one window
     assert a.scale == pytest.approx(0.1)
@@ -585,10 +586,10 @@ def test_adaptive_assist_lowers_its_scale_as_episodes_get_long():
     from loco.loop.run import eval_env_config
 
     cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral",
-                   "+env.assist.adapt={target_steps:300}", "+eval_env.assist.scale=0.0")
+                   "env.assist.adapt={target_steps:300}", "+eval_env.assist.scale=0.0")
     ev = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
     assert ev["assist"]["scale"] == 0.0 and "adapt" not in ev["assist"]  # evaluations: fixed
-    with pytest.raises(KeyError, match="adapt has unknown keys"):
+    with pytest.raises(KeyError, match="adapt.target"):
         make_loco_env(env_cfg("walk", 1, assist={"adapt": {"target": 3}}), seed=0)
 
 
@@ -652,7 +653,7 @@ def test_a_drawn_assist_gives_each_episode_its_own_springs():
 
     from loco.loop.run import eval_env_config
 
-    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral", "+env.assist.draw=[0,1]")
+    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env/assist=lateral", "env.assist.draw=[0,1]")
     ev = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
     assert "draw" not in ev["assist"]
     with pytest.raises(ValueError, match="draw"):
@@ -704,15 +705,16 @@ def test_a_resumed_run_continues_where_its_schedule_was(tmp_path, schedule):
 
     extra, column = {
         "assist": (["+env/assist=lateral",
-                    "+env.assist.adapt={target_steps:1,step:0.01,window:1}"], "assist_scale"),
-        "blend": (["+env.reference_init=1.0", "+env.reference_init_blend=[0.0,1.0]",
-                   "+env.reference_init_blend_adapt={target_m:-100,step:0.01,window:1,"
+                    "env.assist.adapt={target_steps:1,step:0.01,window:1}"], "assist_scale"),
+        "blend": (["env.reference_init=1.0", "env.reference_init_blend=[0.0,1.0]",
+                   "env.reference_init_blend_adapt={target_m:-100,step:0.01,window:1,"
                    "focus:1.0}"], "blend_lo")}[schedule]
     args = [*TINY_WALK_RUN, *extra]
     run = train_in_process(make_cfg(*args, "total_frames=300"), tmp_path)
     values = pd.read_csv(tmp_path / "metrics.csv")[column]
     assert values.iloc[0] < 1.0 and values.is_monotonic_decreasing
-    saved = run.extra[column]
+    name = {"assist": "assist", "blend": "start"}[schedule]
+    saved = run.extra["curricula"][name]["value"]
     assert saved == pytest.approx(values.iloc[-1]) and saved < values.iloc[0]
     resumed = Run.open(make_cfg(*args, "total_frames=400", f"resume={tmp_path}"), tmp_path)
     try:
@@ -720,7 +722,8 @@ def test_a_resumed_run_continues_where_its_schedule_was(tmp_path, schedule):
         now = task.assist.scale if schedule == "assist" else task.ref_start.curriculum.lo
         assert now == pytest.approx(saved)
         if schedule == "blend":  # its band-episode count goes on, not from 0
-            assert task.ref_start.curriculum.episodes == run.extra["blend_episodes"] > 0
+            assert (task.ref_start.curriculum.episodes
+                    == run.extra["curricula"]["start"]["episodes"] > 0)
         if schedule == "assist":
             assert resumed.env_fn(single_world=True)().task.assist.scale == 1.0
     finally:
@@ -734,18 +737,19 @@ def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
     counted; one long walk does not carry a window), never below the range's floor, and
     rises below raise_below up to start; a resumed run's bound is kept; bad settings
     refused."""
-    from loco.envs.tasks.start_curriculum import BlendCurriculum
+    from loco.envs.curriculum import SelfPaced
+    from loco.envs.tasks.start_curriculum import StartCurriculum
 
-    cur = BlendCurriculum(lo=0.6, floor=0.2, hi=1.0, target_m=2.0, rate=0.5, window=4,
-                          step=0.1, focus=0.5, start=0.6, raise_below=0.25)
+    cur = StartCurriculum(SelfPaced(value=0.6, floor=0.2, start=0.6, target=2.0, rate=0.5,
+                                    window=4, step=0.1, raise_below=0.25), hi=1.0, focus=0.5)
     b = cur.draw(np.random.default_rng(0), 20000)
     assert b.min() >= 0.6 and b.max() <= 1.0
     band = (b <= 0.7).mean()  # half in the band, plus the whole range's share of it (1/4)
     assert band == pytest.approx(0.5 + 0.5 * 0.25, abs=0.02)
     cur.episodes_ended(np.array([0.65, 0.9, np.nan, 0.62]), np.array([2.5, 9.0, 9.0, 0.5]))
-    assert cur.lo == 0.6 and cur.forward == [2.5, 0.5]  # the 0.9 and NaN starts not counted
+    assert cur.lo == 0.6 and cur.pacer.pending == [2.5, 0.5]  # the 0.9 and NaN starts not counted
     cur.episodes_ended(np.array([0.68, 0.7]), np.array([30.0, 0.5]))  # mean 8.4 m, 2 of 4
-    assert cur.lo == pytest.approx(0.5) and cur.forward == []  # 2 of 4 reach 2 m: rate met
+    assert cur.lo == pytest.approx(0.5) and cur.pacer.pending == []  # 2 of 4 reach 2 m: rate met
     cur.episodes_ended(np.full(4, 0.55), np.array([30.0, 30.0, 1.0, 1.0]))  # 1/2: lowered
     assert cur.lo == pytest.approx(0.4)
     cur.episodes_ended(np.full(4, 0.45), np.array([30.0, 1.0, 1.0, 1.0]))  # 1/4: stays
@@ -753,7 +757,7 @@ def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
     cur.episodes_ended(np.full(4, 0.45), np.array([1.0, 1.0, 1.0, 1.0]))  # 0/4: back up
     assert cur.lo == pytest.approx(0.5)
     cur.episodes_ended(np.full(4, 0.45), np.full(4, 9.0))  # below the band now: not counted
-    assert cur.lo == pytest.approx(0.5) and cur.forward == []
+    assert cur.lo == pytest.approx(0.5) and cur.pacer.pending == []
     for _ in range(2):
         cur.episodes_ended(np.full(4, cur.lo), np.zeros(4))
     assert cur.lo == pytest.approx(0.6)  # raises stop at start
@@ -777,18 +781,20 @@ def test_blend_curriculum_lowers_the_start_blend_as_the_band_walks():
 
     from loco.loop.run import eval_env_config
 
-    cfg = make_cfg("+algo=sac_vec", "env=walk", "+env.reference_init=1.0",
-                   "+env.reference_init_blend=[0.0,1.0]",
-                   "+env.reference_init_blend_adapt={start:0.5,target_m:3.0}",
+    cfg = make_cfg("+algo=sac_vec", "env=walk", "env.reference_init=1.0",
+                   "env.reference_init_blend=[0.0,1.0]",
+                   "env.reference_init_blend_adapt={start:0.5,target_m:3.0}",
                    "+eval_env.reference_init=0.0")
     ev = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
     assert "reference_init_blend_adapt" not in ev
     make_loco_env(ev, seed=0)  # an evaluation from standing builds without it
-    resumed = make_loco_env(env_cfg("walk", 1, reference_init=1.0,
-                                    reference_init_blend=[0.0, 1.0],
-                                    reference_init_blend_adapt={**adapt, "resumed": 0.3}),
-                            seed=0)
+    from loco.envs import make_env
+
+    resumed = make_env(env_cfg("walk", 1, reference_init=1.0, reference_init_blend=[0.0, 1.0],
+                               reference_init_blend_adapt=adapt),
+                       seed=0, curricula={"start": {"value": 0.3, "episodes": 7}})
     assert resumed.task.ref_start.curriculum.lo == pytest.approx(0.3)
+    assert resumed.task.curricula["start"].episodes == 7
     for bad, match in (({"start": 0.5}, "target_m"), ({"target_m": 1.0, "stp": 0.1}, "stp"),
                        ({"target_m": 1.0, "start": 1.5}, "start"),
                        ({"target_m": 1.0, "step": 0.0}, "step"),
@@ -1105,7 +1111,8 @@ def test_amputee_gym_id():
 def test_references_from_loco_data_when_available():
     pytest.importorskip("loco.data.reference")
     walk = build_task(env_cfg("walk_imu", 1))
-    assert walk.imu_ref.shape[1] == 3 and len(walk.imu_ref) > 100
+    imu = walk.piece("ImuTarget").ref
+    assert imu.shape[1] == 3 and len(imu) > 100
     amp = build_task(env_cfg("amputee_walk", 1))
     assert amp.tracker.period == pytest.approx(len(amp.gait.positions) * 0.01)
 

@@ -501,7 +501,7 @@ def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
             "algo.utd_ratio=0.05", "eval_every=0", "algo.actor.hidden=32",
             "algo.critic.hidden=32", "env.num_worlds=2", "env.max_episode_steps=20"]
     first = train_in_process(make_cfg(*args, "total_frames=200"), tmp_path / "a")
-    cfg = make_cfg(*args, "+env.observe_target=true", f"algo.pretrained={tmp_path / 'a'}")
+    cfg = make_cfg(*args, "env.observe_target=true", f"algo.pretrained={tmp_path / 'a'}")
     env = make_env(cfg.env)
     groups = env_info(env)["obs_groups"]
     assert list(groups)[-1] == "v_tgt_here" and groups["v_tgt_here"] == 2
@@ -525,7 +525,7 @@ def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
         for i in range(2):
             torch.testing.assert_close(q["new", i], q["ref", i])
     # the other way round (a group the pretrained run had is gone): refused, naming both
-    train_in_process(make_cfg(*args, "+env.observe_target=true", "total_frames=100"),
+    train_in_process(make_cfg(*args, "env.observe_target=true", "total_frames=100"),
                      tmp_path / "b")
     wrong = make_cfg(*args, f"algo.pretrained={tmp_path / 'b'}")
     env = make_env(wrong.env)

@@ -143,7 +143,7 @@ def test_snapshots_keep_the_policy_of_every_checkpoint(tmp_path):
 def test_eval_env_overrides_reach_evaluations_only(tmp_path):
     from loco.loop.run import Run, eval_env_config
 
-    cfg = make_cfg("+algo=sac", "env=walk", "env.num_worlds=4", "+env.reference_init=0.5",
+    cfg = make_cfg("+algo=sac", "env=walk", "env.num_worlds=4", "env.reference_init=0.5",
                    "+eval_env.reference_init=0.0")
     run = Run(cfg=cfg, dir=tmp_path, device=torch.device("cpu"))
     train_env, eval_env = run.env_fn(0).args[0], run.env_fn(0, single_world=True).args[0]

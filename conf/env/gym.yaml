@@ -1,8 +1,5 @@
-# Any gymnasium id through TorchRL's GymEnv, e.g. env.id=Hopper-v5.
+# Any gymnasium id through TorchRL's GymEnv, e.g. env.id=Hopper-v5 (keys: loco/envs/config.py GymConfig).
+defaults:
+  - schema@_here_: gym
+  - _self_
 name: gym
-factory: loco.envs.gym:make_gym_env
-id: Pendulum-v1
-kwargs: {}
-max_episode_steps: null   # null: the gymnasium default
-obs_norm: false           # ObservationNorm with stats from random steps
-obs_norm_steps: 1000

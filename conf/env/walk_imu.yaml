@@ -1,41 +1,6 @@
-# Walk with the full reward vector of paper 000 Eq. 9 (minus the SAC entropy coordinate):
-# L2M terms, Eq. 11-15 shaping and the Eq. 10 IMU terms (pelvis IMU vs loco.data reference).
+# Walk with the full reward vector of paper 000 Eq. 9 (L2M terms, Eq. 11-15, Eq. 10 IMU).
+defaults:
+  - walk
+  - override reward: l2m2019_imu
+  - _self_
 name: walk_imu
-factory: loco.envs.mujoco_batch:make_loco_env
-task: walk
-body: gait14dof22musc       # assets/models/bodies/<body>.yaml (or a path to your own)
-terrain: flat               # flat | uneven (a key of the body YAML's `mjcf:` map)
-mjcf: null                  # override the scene file (bring your own body)
-foot_contact: null          # e.g. {condim:4,friction:[0.8,0.02,0.0001]}: torsional friction on the feet (loco/envs/foot_contact.py)
-max_qvel: 200.0            # |qvel| above this ends a world's episode as unstable (finite blow-ups)
-obs_exclude: []            # observation groups left out of `observation` (e.g. [v_tgt])
-obs_norm: false            # standardise observations by fixed task statistics (loco.envs.obs_norm;
-                           #   +env.obs_norm_steps=N random-excitation steps, default 200)
-num_worlds: 1               # worlds stepped per env (batch_size [N]); N frames per env step
-control_dt: 0.01            # s per action (physics substeps = control_dt / model timestep)
-max_episode_steps: 1000     # osim-rl: 1000 (difficulty 0-2), 2500 (difficulty 3)
-fall_height: 0.6            # m, pelvis height that ends the episode
-init_noise: 0.0             # uniform joint-angle noise at reset (rad)
-difficulty: 1               # 0: constant 1.4 m/s; 1: sink straight ahead; 2: +-90 deg; 3: +-180 deg, 2 targets
-sink_r: [5.0, 5.0]          # m, distance of each new target (osim-rl draws 5-7; paper 000: [5, 0])
-field_spacing: 0.5          # m between the 11 x 11 observed field points (osim-rl code: 1.0)
-parts: {pelvis: pelvis, head: head, foot_l: toes_l, foot_r: toes_r}   # Eq. 11 points
-imu_reference: null         # path for loco.data.reference.load_imu_reference (null: its default)
-imu_reference_array: null   # or an inline [T, 3] roll/pitch/yaw array (rad, 100 Hz)
-reward:
-  terms:
-    alive: 0.1                  # r_env: L2M2019 (Eq. 1-2)
-    # (with these weights a falling step returns about -5, so an earlier fall returns
-    #  more: raise alive, e.g. env.reward.terms.alive=5 (benchmarks/results/walk_survival.md))
-    footstep: 10.0
-    velocity_cost: 1.0
-    effort_cost: 1.0
-    crossing_legs: 1.0          # Eq. 11-15: weights of [54] are not stated in paper 000;
-    velocity_deviation: 1.0     #   1.0 placeholders, set them per experiment
-    pelvis_velocity_bonus: 1.0
-    dense_effort: 1.0
-    target_bonus: 1.0
-    imu_roll: 1.0               # Eq. 10, weight 1 (paper 000 section 2.2)
-    imu_pitch: 1.0
-    imu_yaw: 1.0
-  normalise: []

@@ -140,6 +140,9 @@ def stage_bounds(stages: list[DictConfig]) -> list[int]:
 
 def train(cfg: DictConfig, run: Run) -> None:
     a = cfg.algo
+    if run.stage_start:
+        raise ValueError("ddpg_coord runs its own algo.stages from frame 0: in a staged run "
+                         "(stages=[...]) it can only be the first stage")
     stages = check_stages(cfg)
     bounds = stage_bounds(stages)
     # the stage the checkpoint was taken in: one stopped at a stage's end (its checkpoint has

@@ -147,9 +147,10 @@ def train(cfg: DictConfig, run: Run) -> None:
         start_gaussian_at(modules["actor"], initial_excitation(a.init_excitation, env),
                           low, high, std=a.get("init_std"))
     loss = make_loss(cfg, modules, env).to(run.device)
-    groups = env_info(env)["obs_groups"] if a.get("pretrained") else None
+    pretrained = a.get("pretrained") and not run.restores_modules  # (a resume has them)
+    groups = env_info(env)["obs_groups"] if pretrained else None
     env.close()
-    if a.get("pretrained"):
+    if pretrained:
         load_pretrained(a.pretrained, modules, loss, groups)
     fit(cfg, run, modules, loss)
 
@@ -198,7 +199,7 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
                     buffer.anneal(run.updates + len(logs))
                 sample = buffer.sample()
                 loss_td = loss(sample)
-                if run.frames < warmup:  # critic-only: the actor and alpha stay as they are
+                if run.frames - run.stage_start < warmup:  # critic-only: actor and alpha stay
                     optimiser_step(loss_td.exclude("loss_actor", "loss_alpha"),
                                    [optims["critic"]], run)
                     logs.append(loss_td.detach())

@@ -61,7 +61,7 @@ def imitation_terminations(run: str | Path, checkpoint: str = "auto", worlds: in
     if tracker is None or tracker.max_error is None:
         env.close()
         raise ValueError(f"{run}: its env has no imitation early termination; train with "
-                         "imitation terms and +env.imitation.max_error=<rad>")
+                         "imitation terms and env.imitation.max_error=<rad>")
     n, model = int(worlds), base.sim.model
     td = env.reset()
     start = tracker.phase_off.copy()

@@ -26,13 +26,21 @@ def make_env(
     env_cfg: DictConfig | Mapping[str, Any],
     seed: int | None = None,
     env_state: Mapping[str, Any] | None = None,
+    curricula: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> EnvBase:
-    """Build the env described by `env_cfg` (its `factory` key names the builder)."""
+    """Build the env described by `env_cfg` (its `factory` key names the builder);
+    `curricula` (name -> state) continues its task's self-paced schedules
+    (`loco.envs.curriculum`), as a resumed run's training env does."""
     cfg = OmegaConf.create(dict(env_cfg)) if not isinstance(env_cfg, DictConfig) else env_cfg
     if "factory" not in cfg:
         raise KeyError("env config has no `factory` key (e.g. loco.envs.gym:make_gym_env).")
     factory = import_object(cfg.factory)
-    return factory(cfg, seed=seed, env_state=env_state)
+    env = factory(cfg, seed=seed, env_state=env_state)
+    if curricula:
+        from loco.envs.curriculum import load_curricula
+
+        load_curricula(env, curricula)
+    return env
 
 
 def env_state(env: EnvBase) -> dict[str, Any]:

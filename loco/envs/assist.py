@@ -20,7 +20,6 @@ results under an assist are not results of the unassisted body.
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,39 +27,33 @@ from typing import Any
 import mujoco
 import numpy as np
 
-log = logging.getLogger(__name__)
-KEYS = {"scale", "stiffness", "damping", "adapt", "resumed_scale", "draw", "fade_s"}
+from loco.envs.curriculum import SelfPaced
+
+KEYS = {"scale", "stiffness", "damping", "adapt", "draw", "fade_s"}
 ADAPT_KEYS = {"target_steps", "target_m", "step", "window", "raise_below"}
 
 
 @dataclass
 class Assist:
     """The springs and dampers added to ``model`` (per joint / dof, at scale 1) and the
-    scale they are at; with ``adapt`` (``target_steps``, ``step``, ``window``) the scale
-    drops by ``step`` each time the last ``window`` finished episodes of this env average
-    ``target_steps`` control steps or more (self-paced; the changes are logged to the run's
-    train.log), and with ``raise_below`` rises by ``step`` (up to its start) when they
-    average fewer: the assist then stays where the policy can just walk. With ``target_m``
-    instead, the measure is the metres an episode's pelvis moved forward (walk tasks;
-    ``raise_below`` in metres too): under the springs a policy can stay up for the whole
-    episode without walking, and that should not lower the assist. A resumed run's
-    training env starts at the scale of its last checkpoint (``resumed_scale``, which
-    `loco.loop.run.Run` sets; raises still stop at ``scale``)."""
+    scale they are at; with ``adapt`` (``target_steps``, ``step``, ``window``) a
+    `loco.envs.curriculum.SelfPaced` lowers the scale by ``step`` each time the last
+    ``window`` finished episodes of this env average ``target_steps`` control steps or more
+    (logged to the run's train.log), and with ``raise_below`` raises it by ``step`` (up to
+    its start) when they average fewer: the assist then stays where the policy can just
+    walk. With ``target_m`` instead, the measure is the metres an episode's pelvis moved
+    forward (walk tasks; ``raise_below`` in metres too): under the springs a policy can stay
+    up for the whole episode without walking, and that should not lower the assist. As a
+    curriculum (`metrics`, `state_dict`, `load_state_dict`) a resumed run's training env
+    continues at its checkpoint's scale."""
 
     model: mujoco.MjModel
     stiffness: np.ndarray  # [njnt] added stiffness at scale 1
     damping: np.ndarray  # [nv] added damping at scale 1
     base: tuple[np.ndarray, np.ndarray]  # the model's own stiffness and damping
     scale: float
-    target_steps: float | None = None
-    target_m: float | None = None  # instead of target_steps: mean forward metres
-    step: float = 0.1
-    window: int = 10
-    lengths: list[float] = field(default_factory=list)  # per episode: steps, or metres (target_m)
-    episodes: int = 0  # finished episodes counted
-    steps: int = 0  # control steps in them (about this env's frames / num_worlds)
-    raise_below: float | None = None
-    start: float = 1.0  # the scale raises do not pass
+    pacer: SelfPaced | None = None  # the self-paced schedule of ``adapt``, if any
+    by_distance: bool = False  # ``adapt.target_m``: paced by forward metres, not steps
     draw: tuple[float, float] | None = None  # per episode: scale * U(lo, hi)
     factor: np.ndarray = field(default_factory=lambda: np.ones(0))  # per world, with draw
     fade_s: float | None = None  # seconds over which each episode's assist fades to 0
@@ -118,33 +111,25 @@ class Assist:
             self._world_rows()
 
     def episodes_ended(self, lengths: np.ndarray, forward: np.ndarray | None = None) -> None:
-        """Count finished episodes' lengths (control steps) and forward metres (needed with
-        ``target_m``); maybe lower or raise the scale."""
-        target = self.target_m if self.target_m is not None else self.target_steps
-        if target is None or (self.scale <= 0.0 and self.raise_below is None):
+        """Finished episodes' lengths (control steps) and forward metres (needed with
+        ``target_m``) judge the scale (with ``adapt``)."""
+        if self.pacer is None:
             return
-        if self.target_m is not None:
-            if forward is None:
-                raise ValueError("env.assist.adapt.target_m needs the episodes' forward "
-                                 "distances, which this task does not measure; use target_steps")
-            self.lengths.extend(float(x) for x in forward)
-        else:
-            self.lengths.extend(int(n) for n in lengths)
-        self.episodes += len(lengths)
-        self.steps += int(np.sum(lengths))
-        while len(self.lengths) >= self.window:
-            recent, self.lengths = self.lengths[:self.window], self.lengths[self.window:]
-            mean, before = float(np.mean(recent)), self.scale
-            if mean >= target:
-                self.set_scale(round(self.scale - self.step, 6))
-            elif self.raise_below is not None and mean < self.raise_below:
-                self.set_scale(round(min(self.start, self.scale + self.step), 6))
-            if self.scale == before:
-                continue
-            log.info("assist scale %.3f (the last %d episodes averaged %.4g %s; "
-                     "%d episodes, %d steps so far)", self.scale, self.window, mean,
-                     "m forward" if self.target_m is not None else "steps",
-                     self.episodes, self.steps)
+        if self.by_distance and forward is None:
+            raise ValueError("env.assist.adapt.target_m needs the episodes' forward "
+                             "distances, which this task does not measure; use target_steps")
+        self.pacer.observe(forward if self.by_distance else np.asarray(lengths, float))
+
+    # the curriculum protocol (`loco.envs.curriculum.Curriculum`)
+    def metrics(self) -> dict[str, float]:
+        return {"assist_scale": self.scale}
+
+    def state_dict(self) -> dict[str, Any]:
+        return self.pacer.state_dict() if self.pacer is not None else {"value": self.scale}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        if self.pacer is not None:
+            self.pacer.load_state_dict(state)
 
 
 def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Assist | None:
@@ -171,26 +156,27 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
                 k[j] += float(value)
             else:
                 c[model.jnt_dofadr[j]] += float(value)
-    adapt = dict(assist.get("adapt") or {})
+    adapt = {k: v for k, v in dict(assist.get("adapt") or {}).items() if v is not None}
     if set(adapt) - ADAPT_KEYS:
         raise KeyError(f"env.assist.adapt has unknown keys {sorted(set(adapt) - ADAPT_KEYS)}; "
                        f"use {sorted(ADAPT_KEYS)}")
-    out = Assist(model, k, c, (model.jnt_stiffness.copy(), model.dof_damping.copy()), scale,
-                 start=scale)
+    out = Assist(model, k, c, (model.jnt_stiffness.copy(), model.dof_damping.copy()), scale)
     if adapt:
         if ("target_steps" in adapt) == ("target_m" in adapt):
             raise KeyError(f"env.assist.adapt={adapt}: give one of target_steps (mean "
                            "episode length) or target_m (mean forward metres)")
-        if "target_m" in adapt:
-            out.target_m = float(adapt["target_m"])
-        else:
-            out.target_steps = float(adapt["target_steps"])
-        out.step = float(adapt.get("step", 0.1))
-        out.window = int(adapt.get("window", 10))
+        out.by_distance = "target_m" in adapt
         below = adapt.get("raise_below")
-        out.raise_below = None if below is None else float(below)
-        if not (out.step > 0 and out.window >= 1):
-            raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1")
+        try:
+            out.pacer = SelfPaced(
+                value=scale, floor=0.0, start=scale,
+                target=float(adapt["target_m" if out.by_distance else "target_steps"]),
+                raise_below=None if below is None else float(below),
+                step=float(adapt.get("step", 0.1)), window=int(adapt.get("window", 10)),
+                afresh=False, metric="assist_scale", label="assist scale",
+                apply=out.set_scale)
+        except ValueError as e:
+            raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1 ({e})") from e
     draw = assist.get("draw")
     if draw is not None:
         lo, hi = (float(x) for x in draw)
@@ -204,7 +190,5 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
             raise ValueError(f"env.assist.fade_s={fade}: seconds > 0 over which each "
                              "episode's assist fades out (leave it out for a constant assist)")
         out.fade_s = float(fade)
-    # a resumed run's training env continues at the scale its last checkpoint had
-    resumed = assist.get("resumed_scale")
-    out.set_scale(scale if resumed is None else float(resumed))
+    out.set_scale(scale)
     return out

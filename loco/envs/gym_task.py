@@ -9,6 +9,8 @@ is the weighted sum of the terms; ``info["reward_terms"]`` holds the term vector
 
 from __future__ import annotations
 
+import copy
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -24,13 +26,31 @@ GYM_IDS = {"loco/Stand-v0": "stand", "loco/Walk-v0": "walk", "loco/WalkPlanar-v0
 
 
 def load_env_config(name: str, **overrides: Any) -> dict[str, Any]:
-    """conf/env/<name>.yaml (or a YAML path) with top-level keys replaced by ``overrides``."""
-    path = conf_dir() / "env" / f"{name}.yaml"
-    if not path.is_file():
-        path = Path(name)
-    cfg = yaml.safe_load(path.read_text())
+    """The env config ``env=<name>`` composes (conf/env/<name>.yaml with its defaults list),
+    or a plain YAML file's, with top-level keys replaced by ``overrides``."""
+    if (conf_dir() / "env" / f"{name}.yaml").is_file():
+        cfg = copy.deepcopy(_composed_env(name))
+    else:
+        cfg = yaml.safe_load(Path(name).read_text())
     cfg.update(overrides)
     return cfg
+
+
+@functools.lru_cache(maxsize=32)
+def _composed_env(name: str) -> dict[str, Any]:
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from loco.loop.config import register_resolvers
+
+    register_resolvers()
+    if GlobalHydra.instance().is_initialized():  # inside a Hydra app: loco's conf/ is loaded
+        cfg = compose("config", overrides=[f"env={name}"])
+    else:
+        with initialize_config_dir(str(conf_dir()), version_base="1.3"):
+            cfg = compose("config", overrides=[f"env={name}"])
+    return OmegaConf.to_container(cfg.env, resolve=True)
 
 
 class LocoGymEnv(gym.Env):

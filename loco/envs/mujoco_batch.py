@@ -30,6 +30,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from loco.envs.config import validated
 from loco.envs.sim import BatchSim
 from loco.envs.tasks import TASKS, Task, load_task_body
 
@@ -228,7 +229,8 @@ def build_task(cfg: Mapping[str, Any], n: int | None = None) -> Task:
     name = str(cfg.get("task"))
     if name not in TASKS:
         raise KeyError(f"env.task={name!r} is not a task; choose from {sorted(TASKS)}")
-    n = int(cfg.get("num_worlds", 1) if n is None else n)
+    cfg = validated(cfg)  # every default filled in, an unknown key refused
+    n = int(cfg["num_worlds"] if n is None else n)
     return TASKS[name](cfg, load_task_body(cfg), n)
 
 

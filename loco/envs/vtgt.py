@@ -9,7 +9,7 @@ drawn). When the agent stays within 0.3 m of the sink for a random 2-4 s, a new 
 drawn further along the path (difficulty 1, 2: without end; difficulty 3: 2 targets).
 Sink draws: difficulty 1: th = 0 (straight ahead); 2: th in +-90 deg; 3: th in +-180 deg;
 r in ``sink_r`` (osim-rl: 5-7 m; paper 000 puts the difficulty-1 target at [5, 0]:
-conf/env/walk.yaml sets ``sink_r: [5, 5]``).
+the Walk task defaults to ``sink_r: [5, 5]``, `loco.envs.config.WalkConfig`).
 
 osim-rl tabulates this field on a 0.5 m map (+-20 m around the agent) and interpolates it
 bilinearly; here it is evaluated in closed form (the same function, without the

@@ -31,7 +31,11 @@ class ConfigMismatchError(ValueError):
 
 
 def register_resolvers() -> None:
-    """`${loco_run_dir:resume,default}`: a resumed run writes into the folder it continues."""
+    """`${loco_run_dir:resume,default}`: a resumed run writes into the folder it continues;
+    and the env schemas Hydra composes `env=<name>` onto (`loco.envs.config`)."""
+    from loco.envs.config import register
+
+    register()
     if not OmegaConf.has_resolver("loco_run_dir"):
         OmegaConf.register_new_resolver(
             "loco_run_dir", lambda resume, default: str(resume) if resume else default
@@ -90,15 +94,27 @@ def config_diff(old: DictConfig | dict, new: DictConfig | dict,
         return not any(key == k or key.startswith(k + ".") for k in RESUMABLE_KEYS)
 
     a, b = flatten(old), flatten(new)
+    known = schema_defaults(new)
     lines = []
     for key in sorted(set(a) | set(b)):
-        if key == "algo.stages" and _stages_kept(a.get(key), b.get(key), frames):
+        if key in ("algo.stages", "stages") and _stages_kept(a.get(key), b.get(key), frames):
             continue  # a staged run may go on with other stages after the ones it has run
-        if key not in a and b.get(key) in (None, 0, False):
-            continue  # a key added since the run started, at its off default
+        if key not in a and (b.get(key) in (None, 0, False, [], {})
+                             or (key in known and b.get(key) == known[key])):
+            continue  # a key added since the run started, at its off (or schema) default
         if keep(key) and a.get(key, "<missing>") != b.get(key, "<missing>"):
             lines.append(f"{key}: {a.get(key, '<missing>')!r} -> {b.get(key, '<missing>')!r}")
     return lines
+
+
+def schema_defaults(cfg: DictConfig | dict) -> dict[str, Any]:
+    """Dotted key -> default of every env key of `cfg`'s task (`loco.envs.config`), so a
+    config written before a key existed compares equal to one that has it at its default."""
+    from loco.envs.config import SCHEMAS, defaults
+
+    env = cfg.get("env") if isinstance(cfg, dict | DictConfig) else None
+    schema = SCHEMAS.get(str(env.get("task"))) if env else None
+    return defaults(schema, "env.") if schema else {}
 
 
 def check_same_config(old: DictConfig | dict, new: DictConfig | dict, what: str,

@@ -29,6 +29,7 @@ from tqdm import tqdm
 
 from loco.envs import env_state as get_env_state
 from loco.envs import make_env
+from loco.envs.curriculum import curricula_state, env_curricula, for_evaluation, paced_keys
 from loco.imports import import_object
 from loco.loop import checkpoint as ckpt
 from loco.loop.collectors import make_collector
@@ -38,6 +39,7 @@ from loco.loop.env_info import write_env_info
 from loco.loop.evaluation import evaluate_policy
 from loco.loop.guards import check_batch_finite
 from loco.loop.metrics import CsvTable, Metrics
+from loco.loop.stages import snapshot_path, stage_at, stage_bounds, stage_config, stage_list
 
 
 def _crossed(before: int, after: int, every: int) -> bool:
@@ -65,17 +67,28 @@ class Run:
     extra: dict[str, Any] = field(default_factory=dict)  # recipe state saved in checkpoints
     _payload: dict[str, Any] | None = None
     _eval_env: EnvBase | None = None
-    _assist: Any = None  # the in-process training env's `loco.envs.assist.Assist`, if any
-    _blend: Any = None  # its `loco.envs.tasks.start_curriculum.BlendCurriculum`, if any
+    _curricula: dict[str, Any] = field(default_factory=dict)  # the training env's, by name
+    root_cfg: DictConfig | None = None  # the whole run's config (config.yaml); `cfg` is the
+    #                                     stage's in a staged run (`loco.loop.stages`)
+    stage: int | None = None  # the stage running now (staged runs)
+    stage_start: int = 0  # the frame count at which it began
+    _stages: list[Any] = field(default_factory=list)
     _recent_return: float = math.nan
     _clock: float = field(default_factory=time.perf_counter)
     stop_requested: bool = False  # set by SIGTERM: stop (and save) at the next batch's end
+
+    def __post_init__(self) -> None:
+        if self.root_cfg is None:
+            self.root_cfg = self.cfg
 
     # ---- setup -------------------------------------------------------------------------
     @classmethod
     def open(cls, cfg: DictConfig, run_dir: Path) -> Run:
         """Create the folder (fresh run) or read its last checkpoint (resume)."""
-        run = cls(cfg=cfg, dir=Path(run_dir), device=resolve_device(cfg.device))
+        run = cls(cfg=cfg, dir=Path(run_dir), device=resolve_device(cfg.device), root_cfg=cfg)
+        run._stages = stage_list(cfg)  # a bad stage fails now, not when it is reached
+        for k in range(len(run._stages)):
+            stage_config(cfg, k, run.dir)
         _buffer_mode(cfg)  # a bad checkpoint.buffer fails now, not at the first checkpoint
         if cfg.get("num_threads"):
             torch.set_num_threads(int(cfg.num_threads))
@@ -113,16 +126,11 @@ class Run:
         env_cfg = OmegaConf.to_container(self.cfg.env, resolve=True)
         if single_world:
             env_cfg = eval_env_config(env_cfg, self.cfg)
-        else:
-            if isinstance(env_cfg.get("assist"), dict) and "assist_scale" in self.extra:
-                env_cfg["assist"]["resumed_scale"] = float(self.extra["assist_scale"])
-            if env_cfg.get("reference_init_blend_adapt") and "blend_lo" in self.extra:
-                adapt = env_cfg["reference_init_blend_adapt"]
-                adapt["resumed"] = float(self.extra["blend_lo"])
-                adapt["resumed_episodes"] = int(self.extra.get("blend_episodes", 0))
-                adapt["resumed_pending"] = list(self.extra.get("blend_pending", []))
+        # a resumed run's training env continues its self-paced schedules where they were
+        paced = None if single_world else (curricula_state(self.extra) or None)
         seed = int(self.cfg.seed) + seed_offset + self.frames
-        return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None)
+        return functools.partial(make_env, env_cfg, seed=seed, env_state=self.env_state or None,
+                                 curricula=paced)
 
     def make_env(self, seed_offset: int = 0, single_world: bool = False) -> EnvBase:
         """Build an env in this process; the first call fixes the env's transform state."""
@@ -150,8 +158,14 @@ class Run:
         if self._payload is None:
             return
         p, self._payload = self._payload, None
-        _load_named(self.modules, p["modules"], "module")
-        _load_named(self.optims, p["optims"], "optimiser")
+        if "modules" in p:  # (a stage that starts from other modules has none here)
+            _load_named(self.modules, p["modules"], "module")
+        if "optims" in p:  # their moments; the learning rates stay the ones the recipe
+            rates = {k: [g["lr"] for g in o.param_groups] for k, o in self.optims.items()}
+            _load_named(self.optims, p["optims"], "optimiser")
+            for k, o in self.optims.items():  # set from the config (a stage may change them)
+                for g, lr in zip(o.param_groups, rates[k]):
+                    g["lr"] = lr
         ckpt.set_rng_state(p["rng"])
         if buffer is not None and p.get("buffer_dir"):
             folder = self.ckpt_dir / p["buffer_dir"]
@@ -171,22 +185,20 @@ class Run:
             cfg = OmegaConf.merge(cfg, {"total_frames": int(until)})
         collector = make_collector(cfg, self.env_fn(), policy, self.frames, self.device,
                                    random_frames)
-        task = _training_task(collector)
-        self._assist = getattr(task, "assist", None)
-        self._blend = getattr(getattr(task, "ref_start", None), "curriculum", None)
-        if (self._assist is None and cfg.collector.name != "sync"
-                and ((cfg.env.get("assist") or {}).get("adapt"))):
-            warnings.warn(f"env.assist.adapt with collector={cfg.collector.name}: each worker's "
-                          "env lowers its own assist, unlogged in metrics.csv, and a resumed "
-                          "run restarts it at env.assist.scale; use collector=sync to track "
-                          "it", stacklevel=2)
-        if (self._blend is None and cfg.collector.name != "sync"
-                and cfg.env.get("reference_init_blend_adapt")):
-            warnings.warn(f"env.reference_init_blend_adapt with collector={cfg.collector.name}: "
-                          "each worker's env paces its own start blend, unlogged in "
-                          "metrics.csv, and a resumed run restarts it; use collector=sync to "
-                          "track it", stacklevel=2)
+        self._curricula = env_curricula(getattr(collector, "env", None))
+        paced = paced_keys(OmegaConf.to_container(cfg.env, resolve=True))
+        if paced and not self._curricula:
+            warnings.warn(f"{', '.join(paced)} with collector={cfg.collector.name}: each "
+                          "worker's env paces its own schedule, unlogged in metrics.csv, and a "
+                          "resumed run restarts it; use collector=sync to track it",
+                          stacklevel=2)
         return collector
+
+    @property
+    def restores_modules(self) -> bool:
+        """Whether `track` will load the modules from a checkpoint (a resume): a recipe
+        need not load `algo.pretrained` then."""
+        return self._payload is not None and "modules" in self._payload
 
     @property
     def done(self) -> bool:
@@ -220,10 +232,8 @@ class Run:
             "fps": batch.numel() / max(elapsed, 1e-9),
         }
         row.update(_episode_stats(batch, self.reward_term_names))
-        if self._assist is not None:  # the training assist's scale (it may adapt)
-            row["assist_scale"] = self._assist.scale
-        if self._blend is not None:  # the start blend's self-paced lower bound
-            row["blend_lo"] = self._blend.lo
+        for cur in self._curricula.values():  # where each self-paced schedule stands
+            row.update(cur.metrics())
         if not math.isnan(row["episode_return"]):
             self._recent_return = row["episode_return"]
         row.update({k: float(v) for k, v in (losses or {}).items()})
@@ -234,6 +244,8 @@ class Run:
         result = None
         if _crossed(before, self.frames, every_eval) or (self.done and every_eval > 0):
             result = self.evaluate()
+        if self.done and self.stage is not None:  # its milestone, before the stage's last save
+            self._end_stage()
         if _crossed(before, self.frames, every_ckpt) or self.done:
             self.save(final=self.done)
         self._clock = time.perf_counter()  # eval/checkpoint time is not counted as fps
@@ -246,11 +258,12 @@ class Run:
             return
         if not hasattr(self, "_bar"):
             self._bar = tqdm(
-                total=int(self.cfg.total_frames), initial=int(row["frames"]),
+                total=int(self.root_cfg.total_frames), initial=int(row["frames"]),
                 unit="frame", dynamic_ncols=True,
             )
         self._bar.n = int(row["frames"])
-        self._bar.set_postfix(fps=f"{row['fps']:.0f}", ret=f"{self._recent_return:.1f}")
+        stage = {} if self.stage is None else {"stage": self._stages[self.stage].name}
+        self._bar.set_postfix(**stage, fps=f"{row['fps']:.0f}", ret=f"{self._recent_return:.1f}")
 
     # ---- evaluation and checkpoints ----------------------------------------------------
     def evaluate(self) -> dict[str, float]:
@@ -266,15 +279,11 @@ class Run:
         return result
 
     def _payload_now(self, with_training_state: bool = True) -> dict[str, Any]:
-        if self._assist is not None:  # a resumed run continues at this scale
-            self.extra["assist_scale"] = self._assist.scale
-        if self._blend is not None:  # and at this start blend bound, its counts kept
-            self.extra["blend_lo"] = self._blend.lo
-            self.extra["blend_episodes"] = self._blend.episodes
-            self.extra["blend_pending"] = list(self._blend.forward)
+        if self._curricula:  # a resumed run continues each schedule where it is
+            self.extra["curricula"] = {k: c.state_dict() for k, c in self._curricula.items()}
         payload: dict[str, Any] = {
             "loco_checkpoint": ckpt.FORMAT,
-            "config": OmegaConf.to_container(self.cfg, resolve=True),
+            "config": OmegaConf.to_container(self.root_cfg, resolve=True),
             "frames": self.frames,
             "updates": self.updates,
             "wall_time": self.wall_time,
@@ -283,10 +292,63 @@ class Run:
             "modules": {k: m.state_dict() for k, m in self.modules.items()},
             "extra": self.extra,
         }
+        if self.stage is not None:  # the config its modules were built with
+            payload["stage_config"] = OmegaConf.to_container(self.cfg, resolve=True)
+            self.extra["run_stage"] = self.stage
         if with_training_state:
             payload["optims"] = {k: o.state_dict() for k, o in self.optims.items()}
             payload["rng"] = ckpt.rng_state()
         return payload
+
+    # ---- stages (`loco.loop.stages`) ---------------------------------------------------
+    def begin_stage(self, k: int) -> DictConfig:
+        """Make stage ``k``'s config the one in force; at its first frame, hand on what its
+        ``start``, ``replay`` and ``curricula`` keep from the checkpoint the previous stage
+        ended with (read from disk, so that a stage begun after a kill starts the same)."""
+        st, (first, _) = self._stages[k], stage_bounds(self._stages)[k]
+        self.cfg, self.stage, self.stage_start = stage_config(self.root_cfg, k, self.dir), k, first
+        if self._eval_env is not None:  # the stage may evaluate in another env
+            self._eval_env.close()
+            self._eval_env = None
+        if self.frames != first or k == 0:
+            return self.cfg  # inside the stage (resumed): its checkpoint holds all of it
+        self.best_return = -math.inf  # best.pt: the best of this stage's evaluations
+        last = self.ckpt_dir / "last.pt"
+        p = self._payload if self._payload is not None else ckpt.load_file(last)
+        start = str(st.get("start", "continue"))
+        if start != "continue":
+            p.pop("optims", None)
+            if "pretrained" in self.cfg.algo:  # the recipe loads them, matching by name
+                p.pop("modules", None)
+        if str(st.get("replay", "keep")) == "empty":
+            p.pop("buffer_dir", None)
+        elif not p.get("buffer_dir") and _buffer_mode(self.root_cfg) == "never":
+            warnings.warn(f"stages[{k}].replay=keep with checkpoint.buffer=false: no buffer "
+                          "was saved to hand on; the stage starts with an empty one",
+                          stacklevel=2)
+        if str(st.get("curricula", "reset")) == "reset":
+            self.extra.pop("curricula", None)
+            p.get("extra", {}).pop("curricula", None)
+        self._payload = p
+        return self.cfg
+
+    def _end_stage(self) -> None:
+        """The stage's milestone (`stages.csv`) and its modules (``stage_<k>_<name>.pt``)."""
+        k = self.stage
+        st = self._stages[k]
+        episodes = int(st.get("milestone_episodes") or self.cfg.eval_episodes)
+        if self._eval_env is None:
+            self._eval_env = self.make_env(seed_offset=1_000_003, single_world=True)
+        result = evaluate_policy(self._eval_env, self.eval_policy, episodes,
+                                 _max_steps(self.cfg))
+        table = CsvTable(self.dir / "stages.csv")
+        table.drop_rows("stage", str(st.name))  # a stage redone after a kill replaces its row
+        table.append({"stage": str(st.name), "index": k, "frames": self.frames,
+                      "episodes": episodes, **result})
+        ckpt.save_file(self._payload_now(with_training_state=False),
+                       snapshot_path(self.dir, k, st))
+        print(f"stage {st.name} done at frame {self.frames}: "
+              + " ".join(f"{n}={v:.4g}" for n, v in result.items()), flush=True)
 
     def save(self, final: bool = False) -> Path:
         """Write checkpoints/last.pt, with the replay buffer at every checkpoint
@@ -312,14 +374,6 @@ class Run:
             self.metrics.close()
         if self._eval_env is not None and not self._eval_env.is_closed:
             self._eval_env.close()
-
-
-def _training_task(collector: Any) -> Any:
-    """The task of a collector's in-process env (sync collector), else None."""
-    env = getattr(collector, "env", None)
-    while env is not None and not hasattr(env, "task") and hasattr(env, "base_env"):
-        env = env.base_env
-    return getattr(env, "task", None)
 
 
 def _load_named(targets: Mapping[str, Any], states: Mapping[str, Any], what: str) -> None:
@@ -361,19 +415,14 @@ def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -
 
 def eval_env_config(env_cfg: dict, cfg: DictConfig) -> dict:
     """The env config evaluations use: one world, `cfg.eval_env` merged on top (nested
-    keys too: `+eval_env.imitation.max_error=null` leaves the other imitation keys), and a
-    training assist's `adapt` schedule and per-episode `draw` and the start blend's
-    curriculum dropped (evaluations measure at a fixed assist and start range)."""
+    keys too: `+eval_env.imitation.max_error=null` leaves the other imitation keys), and
+    what only training uses dropped (`loco.envs.curriculum.for_evaluation`: evaluations
+    measure at fixed settings)."""
     out = dict(env_cfg)
     if "num_worlds" in out:
         out["num_worlds"] = 1
     extra = cfg.get("eval_env") or {}
-    merged = OmegaConf.to_container(OmegaConf.merge(out, extra), resolve=True)
-    if isinstance(merged.get("assist"), dict):
-        merged["assist"].pop("adapt", None)
-        merged["assist"].pop("draw", None)
-    merged.pop("reference_init_blend_adapt", None)
-    return merged
+    return for_evaluation(OmegaConf.to_container(OmegaConf.merge(out, extra), resolve=True))
 
 
 def snapshot_name(frames: int) -> str:
@@ -404,12 +453,21 @@ def run_recipe(cfg: DictConfig) -> Run:
 
     recipe = import_object(cfg.algo.recipe)
     run = Run.open(cfg, Path(HydraConfig.get().runtime.output_dir))
+    return train_run(recipe, run)
+
+
+def train_run(recipe: Any, run: Run) -> Run:
+    """Train ``run`` with ``recipe`` (a module with ``train(cfg, run)``): once, or stage by
+    stage from the one its frames are in."""
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM,
                                  lambda *_: setattr(run, "stop_requested", True))
     try:
-        recipe.train(cfg, run)
+        if not run._stages:
+            recipe.train(run.cfg, run)
+        for k in range(stage_at(run._stages, run.frames), len(run._stages)):
+            recipe.train(run.begin_stage(k), run)
     except KeyboardInterrupt:
         path = run.save(final=True)
         print(f"\ninterrupted at frame {run.frames}; checkpoint {path}; continue with "

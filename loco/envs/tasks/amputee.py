@@ -20,7 +20,8 @@ With ``observe_phase`` a ``phase`` group (sin, cos of 2 pi x the gait phase) is 
 in Table 3.1, but a phase-indexed target is only a function of what the policy sees with it
 (the behaviour-cloning prior of `loco.algos.bc_prior` needs it).
 
-Reward terms (`loco.rewards.imitation`, weights in conf/env/amputee_walk.yaml): imitation
+Reward terms (`loco.rewards.imitation`, weights in conf/env/reward/amputee_imitation.yaml):
+imitation
 of the reference gait's hip/knee/ankle positions and velocities at the gait phase
 ``t * dt / period`` (Eq. 3.3), distance travelled and alive (Eq. 3.2), 0.6 / 0.4 (Eq. 3.4).
 The reference comes from ``gait_reference_array`` (``{names, positions [T, J], velocities
@@ -40,7 +41,9 @@ from loco.envs.body import BodySpec
 from loco.envs.l2m_state import L2MBody
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
-from loco.envs.tasks.reference_start import GaitTracker, ReferenceStart, load_gait
+from loco.envs.tasks.gait_reference import load_gait
+from loco.envs.tasks.gait_tracker import GaitTracker
+from loco.envs.tasks.reference_start import ReferenceStart
 
 
 class AmputeeWalkTask(Task):
@@ -50,7 +53,7 @@ class AmputeeWalkTask(Task):
         super().__init__(cfg, body, n)
         m = self.model
         self.l2m = L2MBody(body)
-        self.fall_height = float(cfg.get("fall_height", 0.6))
+        self.fall_height = float(cfg["fall_height"])
         self.gait = load_gait(cfg)
         self.tracker = GaitTracker(cfg, self.gait, m, body, self.control_dt, n)
         self.mus = np.asarray(body.muscle_ids, int)
@@ -72,7 +75,7 @@ class AmputeeWalkTask(Task):
             "muscle": (3 * nm, lambda s: s.muscle),
             "actuators": (6 * len(self.mot), lambda s: s.actuators),
         }
-        if cfg.get("observe_phase", False):  # not in Table 3.1: for the BC prior
+        if cfg["observe_phase"]:  # not in Table 3.1: for the BC prior
             self.groups["phase"] = (2, lambda s: s.phase_sc)
 
     @property

@@ -64,15 +64,15 @@ class Task:
     def __init__(self, cfg: Mapping[str, Any], body: BodySpec, n: int) -> None:
         self.cfg, self.body, self.n = cfg, body, int(n)
         self.model: mujoco.MjModel = body.model
-        self.episode_steps = int(cfg.get("max_episode_steps") or 1000)
-        self.control_dt = float(cfg.get("control_dt", 0.01))
-        self.reward = RewardSpec.from_config(cfg.get("reward") or {})
+        self.episode_steps = int(cfg["max_episode_steps"])
+        self.control_dt = float(cfg["control_dt"])
+        self.reward = RewardSpec.from_config(cfg["reward"])
         self.groups: dict[str, tuple[int, GroupFn]] = {}
         self.rng = np.random.default_rng()
         self.t = np.zeros(self.n, np.int64)  # control steps since reset, per world
         # training springs and dampers (`loco.envs.assist`), maybe lowered as episodes end
-        self.assist = apply_assist(self.model, cfg.get("assist"))
-        if (self.assist is not None and self.assist.target_m is not None
+        self.assist = apply_assist(self.model, cfg["assist"])
+        if (self.assist is not None and self.assist.by_distance
                 and type(self).episode_forward is Task.episode_forward):
             raise ValueError(f"env.assist.adapt.target_m: task {type(self).__name__} does not "
                              "measure forward distance (the walk tasks do); use target_steps")
@@ -107,7 +107,7 @@ class Task:
         else:
             qpos0, qvel0, act0 = m.qpos0.copy(), np.zeros(m.nv), np.zeros(m.na)
         qpos = np.tile(qpos0, (k, 1))
-        noise = float(self.cfg.get("init_noise", 0.0))
+        noise = float(self.cfg["init_noise"])
         if noise:
             jq = self.body.joint_qpos
             qpos[:, jq] += self.rng.uniform(-noise, noise, (k, len(jq)))
@@ -118,13 +118,18 @@ class Task:
         if self.assist is not None:
             ended = self.t[idx]
             done = ended > 0
-            forward = (self.episode_forward(sim, idx) if self.assist.target_m is not None
-                       else None)
+            forward = self.episode_forward(sim, idx) if self.assist.by_distance else None
             self.assist.episodes_ended(ended[done], None if forward is None else forward[done])
             self.assist.draw_worlds(idx, self.n, self.rng)
         qpos, qvel, act = self.initial_state(idx)
         sim.reset_worlds(idx, qpos, qvel, act)
         self.t[idx] = 0
+
+    @property
+    def curricula(self) -> dict[str, Any]:
+        """What this task paces or may be told to continue (`loco.envs.curriculum`), by
+        name: the training assist; subclasses add theirs (the start curriculum)."""
+        return {} if self.assist is None else {"assist": self.assist}
 
     # ---- helpers -------------------------------------------------------------------------
     @property

@@ -26,7 +26,7 @@ def quat_to_rpy(q: np.ndarray) -> np.ndarray:
 
 def load_imu_reference(cfg: Mapping[str, Any]) -> np.ndarray:
     """[T, 3] roll, pitch, yaw (rad, 100 Hz) from the config (see module docs)."""
-    arr = cfg.get("imu_reference_array")
+    arr = cfg["imu_reference_array"]
     if arr is not None:
         ref = np.asarray(arr, dtype=float)
     else:
@@ -37,8 +37,8 @@ def load_imu_reference(cfg: Mapping[str, Any]) -> np.ndarray:
                 "the IMU reference (imu_* reward terms, reference_init_pelvis) needs loco.data, "
                 f"not available ({e}); set env.imu_reference_array or drop them"
             ) from e
-        r = load(cfg.get("imu_reference"))
-        if abs(float(r.dt) - float(cfg.get("control_dt", 0.01))) > 1e-9:
+        r = load(cfg["imu_reference"])
+        if abs(float(r.dt) - float(cfg["control_dt"])) > 1e-9:
             raise ValueError(f"IMU reference dt={r.dt} differs from the control step")
         ref = np.stack([np.asarray(r.roll), np.asarray(r.pitch), np.asarray(r.yaw)], 1)
     if ref.ndim != 2 or ref.shape[1] != 3 or len(ref) == 0 or not np.isfinite(ref).all():

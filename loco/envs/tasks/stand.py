@@ -6,7 +6,8 @@ Observation (Table 1, 100 values): ``grf`` 6 (per foot, L2M frame, / body weight
 change since the previous step), ``muscle_act`` 22 (activation), ``muscle_force`` 22,
 ``muscle_len`` 22 (L2M order, right then left) and ``random`` 3 (uniform in [-1, 1], drawn
 per episode: the paper's "random values summarising the velocity field").
-Score: the ``stand_*`` terms of `loco.rewards.stand` (Eq. 1-8), weights in conf/env/stand.yaml.
+Score: the ``stand_*`` terms of `loco.rewards.stand` (Eq. 1-8), weights in
+conf/env/reward/stand_score.yaml.
 The episode ends (terminated) when the pelvis drops below ``fall_height``.
 """
 
@@ -47,7 +48,7 @@ class StandTask(Task):
     def __init__(self, cfg: Mapping[str, Any], body: BodySpec, n: int) -> None:
         super().__init__(cfg, body, n)
         self.l2m = L2MBody(body)
-        self.fall_height = float(cfg.get("fall_height", 0.6))
+        self.fall_height = float(cfg["fall_height"])
         self.prev_angles = np.zeros((n, 8))
         self.height0 = np.zeros(n)
         self.random = np.zeros((n, 3))

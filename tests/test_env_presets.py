@@ -1,0 +1,41 @@
+"""The env piece presets (conf/env/{start,imitation,curriculum,reward,assist}/) compose onto
+the task's typed config and build a stepping env; what each one sets is what it says."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import make_cfg
+from omegaconf import OmegaConf
+
+from loco.envs import make_env
+from loco.paths import conf_dir
+
+PRESETS = [f"{group}={p.stem}" for group in ("start", "imitation", "curriculum", "reward",
+                                             "assist")
+           for p in sorted((conf_dir() / "env" / group).glob("*.yaml"))]
+PLUS = {"imitation", "curriculum", "assist"}  # off by default: added with +
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_each_preset_composes_and_builds(preset):
+    group = preset.split("=")[0]
+    extra = ["env/start=push"] if group == "curriculum" else []  # a curriculum needs ranges
+    over = f"{'+' if group in PLUS else ''}env/{preset}"
+    task = "amputee_walk" if preset == "reward=amputee_imitation" else "walk"  # its terms
+    cfg = make_cfg("+algo=sac_vec", f"env={task}", "env.num_worlds=2", *extra, over)
+    env = make_env(OmegaConf.to_container(cfg.env, resolve=True), seed=0)
+    env.rollout(3, break_when_any_done=False)
+    env.close()
+
+
+def test_presets_set_what_they_say():
+    push = make_cfg("+algo=sac_vec", "env=walk", "env/start=push",
+                    "+env/curriculum=speed_to_rest").env
+    assert push.reference_init == 1.0 and push.reference_init_vel_blend is False
+    assert push.reference_init_blend_adapt.paces == "velocity"
+    assert push.reference_init_blend_adapt.judge_at == [0.0, 0.25]
+    plain = make_cfg("+algo=sac_vec", "env=walk").env
+    assert plain.reference_init == 0.0 and plain.reference_init_blend_adapt is None
+    assert list(plain.reward.terms) == ["alive", "footstep", "velocity_cost", "effort_cost"]
+    swapped = make_cfg("+algo=sac_vec", "env=walk", "env/reward=gait_imitation").env
+    assert list(swapped.reward.terms) == ["stand_alive", "imitation_pos", "imitation_vel"]

@@ -1,0 +1,110 @@
+"""Each headline result is one `+experiment=` config (conf/experiment/): its stages'
+configs equal the committed runs' configs (experiments/configs/) but for the differences
+listed here with their reasons, and every stage's env builds and steps."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from conftest import ROOT, make_cfg
+from omegaconf import OmegaConf
+
+from loco.envs import make_env
+from loco.loop.config import flatten, schema_defaults
+from loco.loop.run import eval_env_config
+from loco.loop.stages import stage_config, stage_list
+
+COMMITTED = ROOT / "experiments" / "configs"
+# Differences every experiment has from the runs that made its figures.
+ALWAYS = {
+    "progress": "the runs were launched by scripts with the bar off; a user gets the bar",
+    "total_frames": "a run's last session's budget; a stage ends where the chain's next "
+                    "link took its modules (stages count frames across the whole run)",
+    "resume": "the runs were resumed; the experiment is one command",
+    "algo.pretrained": "the chain's links named the previous link's snapshot file; a stage "
+                       "names the previous stage's (checkpoints/stage_<k>_<name>.pt)",
+    "stages": "the stage list itself",
+}
+TORSION = {  # the edited scene file outside the repo, replaced by the key that sets it
+    "env.mjcf": "runs/torsion/gait14dof22musc_et_torsion.xml -> null",
+    "env.foot_contact": "null -> the torsional friction that file had",
+    "env.foot_contact.condim": "(same)", "env.foot_contact.friction": "(same)",
+}
+INTENTIONAL = {
+    "walk3d_from_rest": {k: {"resume"} if k in (0, 8) else set() for k in range(12)}
+    | {k: set(TORSION) - {"env.foot_contact"} for k in (9, 10)}
+    | {11: set(TORSION)},
+    "stand_paper004": {0: {"resume", "checkpoint.buffer",  # the default was false then
+                           "algo.stages"}},  # the committed run went on to a worse refine4
+    "amputee_rsi": {0: {"resume", "checkpoint.buffer",  # (PPO keeps no replay buffer)
+                        # keys added to the code since, at the values the run had:
+                        "buffer.gamma", "buffer.n_steps"}},
+}
+
+
+def _differences(committed: Path, cfg) -> set[str]:
+    """Keys whose values differ; a key the committed run lacks (added to the code since)
+    counts only when it is not at its off or schema default."""
+    a, b = flatten(OmegaConf.load(committed)), flatten(cfg)
+    known = schema_defaults(cfg)
+    return {k for k in set(a) | set(b)
+            if a.get(k, "<missing>") != b.get(k, "<missing>")
+            and not (k not in a and (b.get(k) in (None, 0, False, [], {})
+                                     or (k in known and b[k] == known[k])))}
+
+
+@pytest.mark.parametrize("name", sorted(INTENTIONAL))
+def test_each_stage_is_the_committed_run_but_for_the_listed_differences(name):
+    cfg = make_cfg(f"+experiment={name}")
+    files = sorted((COMMITTED / name).glob("*.yaml"))
+    stages = stage_list(cfg)
+    assert len(files) == max(1, len(stages))
+    for k, path in enumerate(files):
+        if stages:
+            assert path.stem.split("_", 1)[1] == stages[k].name
+        got = _differences(path, stage_config(cfg, k, Path("run")) if stages else cfg)
+        listed = {key for key in got if key.split(".")[0] in ALWAYS or key in ALWAYS}
+        assert got - listed == INTENTIONAL[name][k] - set(ALWAYS), path.name
+
+
+def test_the_planar_experiment_is_the_first_stages_of_the_3d_one():
+    planar, walk3d = (make_cfg(f"+experiment={n}") for n in ("walk_planar_from_standing",
+                                                             "walk3d_from_rest"))
+    n = len(planar.stages)
+    assert OmegaConf.to_container(walk3d.stages)[:n] == OmegaConf.to_container(planar.stages)
+    for k in range(n):
+        a, b = (stage_config(c, k, Path("run")) for c in (planar, walk3d))
+        for c in (a, b):
+            c.total_frames, c.stages = 0, []
+        assert a == b
+
+
+@pytest.mark.parametrize("name", ["walk3d_from_rest", "amputee_rsi", "stand_paper004",
+                                  "exosuit_surrogate"])
+def test_every_stage_env_builds_and_steps(name):
+    """What each stage trains in and evaluates in builds (bodies, scenes, assists,
+    curricula) and steps."""
+    cfg = make_cfg(f"+experiment={name}")
+    for k in range(max(1, len(stage_list(cfg)))):
+        st = stage_config(cfg, k, Path("run")) if cfg.stages else cfg
+        env_cfg = OmegaConf.to_container(st.env, resolve=True)
+        for each in (dict(env_cfg, num_worlds=min(2, env_cfg.get("num_worlds", 1))),
+                     eval_env_config(env_cfg, st)):
+            env = make_env(each, seed=0)
+            td = env.rollout(3, break_when_any_done=False)
+            assert torch.isfinite(td["next", "reward"]).all()
+            env.close()
+
+
+def test_the_exosuit_experiment_is_the_aip_recipe_over_three_seeds():
+    from hydra import compose, initialize_config_dir
+
+    from loco.paths import conf_dir
+
+    assert make_cfg("+experiment=exosuit_surrogate") == make_cfg("+algo=aip")
+    with initialize_config_dir(str(conf_dir()), version_base="1.3"):
+        hc = compose("config", overrides=["+experiment=exosuit_surrogate"],
+                     return_hydra_config=True)
+    assert str(hc.hydra.sweeper.params.seed) == "0,1,2"
