@@ -93,6 +93,8 @@ def load_policy(run: str | Path, checkpoint: str = "auto", device: str = "cpu"
     for name, module in modules.items():
         module.load_state_dict(payload["modules"][name])
         module.to(resolve_device(device))
+    if stage is not None and hasattr(recipe, "at_stage"):  # e.g. ddpg_coord's active policy
+        recipe.at_stage(cfg, modules, int(stage))
     return LoadedPolicy(cfg, checkpoint, payload, modules, recipe.eval_policy(modules))
 
 

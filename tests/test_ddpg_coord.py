@@ -339,3 +339,20 @@ def test_the_4s_schedule_is_one_config_of_valid_stages():
     assert cfg.env.name == "stand" and cfg.algo.twin_critics and cfg.buffer.n_steps == 5
     assert [st.kind for st in stages][-3:] == ["refine"] * 3 and stages[-1].gamma == 0.995
     assert ddpg_coord.n_units_at(cfg, len(stages) - 1) == 3
+
+
+def test_a_policy_stage_checkpoint_loads_as_that_policy_alone(tmp_run):
+    """`loco.evaluate.load_policy` of a checkpoint taken in a train_policy stage acts as
+    that policy alone, as training's evaluations did (not the untrained mixture); one
+    taken later acts as the mixture."""
+    from loco.evaluate import load_policy
+
+    train_in_process(make_cfg(*FAST, "checkpoint_every=100", "checkpoint.snapshots=true"),
+                     tmp_run)
+    early = load_policy(tmp_run, "frames_000000100")
+    net = early.modules["actor"].module
+    assert net.active == 0
+    obs = torch.randn(4, net._unit_args["group_dims"][0])
+    assert torch.equal(net(obs), net.units[0](obs))
+    late = load_policy(tmp_run, "frames_000001000")
+    assert late.modules["actor"].module.active is None

@@ -87,3 +87,40 @@ def test_sigterm_saves_at_a_batch_boundary_then_resumes(tmp_path):
     done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
     assert done.returncode == 0, done.stderr[-3000:]
     assert pd.read_csv(metrics_csv).frames.tolist() == list(range(100, 3001, 100))
+
+
+def test_a_staged_run_killed_inside_a_stage_resumes_there(tmp_path):
+    """SIGKILL inside the second stage of a staged run: the resume finishes that stage
+    from its checkpoint and goes on to the next; every stage has its milestone row."""
+    run_dir = tmp_path / "run"
+    stages = ("stages=[{name:a,frames:1000},{name:b,frames:1000,set:{algo:{lr_actor:1e-4}}},"
+              "{name:c,frames:1000,replay:empty}]")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "loco.train", *ARGS, stages, f"hydra.run.dir={run_dir}"],
+        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
+    last = run_dir / "checkpoints" / "last.pt"
+    deadline = time.time() + 240
+    try:
+        while time.time() < deadline and proc.poll() is None:
+            if last.is_file() and torch.load(last, weights_only=True)["frames"] >= 1500:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, f"run ended before it could be killed: {proc.stderr.read()}"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    payload = torch.load(last, weights_only=True)
+    assert 1500 <= payload["frames"] < 2000 and payload["extra"]["run_stage"] == 1
+    assert payload["stage_config"]["algo"]["lr_actor"] == 1e-4
+
+    done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
+    assert done.returncode == 0, done.stderr[-3000:]
+    metrics = pd.read_csv(run_dir / "metrics.csv")
+    assert metrics.frames.tolist() == list(range(100, 3001, 100))
+    assert pd.read_csv(run_dir / "stages.csv").stage.tolist() == ["a", "b", "c"]
+    assert all((run_dir / "checkpoints" / f"stage_{k}_{n}.pt").is_file()
+               for k, n in enumerate("abc"))

@@ -107,6 +107,13 @@ def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:
     return modules["actor"]
 
 
+def at_stage(cfg: DictConfig, modules: dict[str, nn.Module], stage: int) -> None:
+    """Loaded modules as they acted in stage ``stage``: in a train_policy stage the actor is
+    that policy alone (`CoordinatedActor.active`), not the untrained mixture."""
+    st = check_stages(cfg)[stage]
+    modules["actor"].module.active = int(st.policy) if st.kind == "train_policy" else None
+
+
 def trainable(actor: CoordinatedActor, st: DictConfig) -> list[nn.Parameter]:
     """The actor parameters a stage trains; all others get requires_grad=False."""
     for p in actor.parameters():

@@ -140,12 +140,12 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
     unknown = set(assist) - KEYS
     if unknown:
         raise KeyError(f"env.assist has unknown keys {sorted(unknown)}; use {sorted(KEYS)}")
-    scale = float(assist.get("scale", 1.0))
+    scale = float(assist["scale"])
     if scale < 0:
         raise ValueError(f"env.assist.scale={scale}: a factor >= 0 (0 turns the assist off)")
     k, c = np.zeros(model.njnt), np.zeros(model.nv)
     for kind in ("stiffness", "damping"):
-        for name, value in dict(assist.get(kind) or {}).items():
+        for name, value in dict(assist[kind]).items():
             j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(name))
             if j < 0:
                 raise KeyError(f"env.assist.{kind}: the model has no joint {name!r}; name "
@@ -156,7 +156,7 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
                 k[j] += float(value)
             else:
                 c[model.jnt_dofadr[j]] += float(value)
-    adapt = {k: v for k, v in dict(assist.get("adapt") or {}).items() if v is not None}
+    adapt = {k: v for k, v in dict(assist["adapt"] or {}).items() if v is not None}
     if set(adapt) - ADAPT_KEYS:
         raise KeyError(f"env.assist.adapt has unknown keys {sorted(set(adapt) - ADAPT_KEYS)}; "
                        f"use {sorted(ADAPT_KEYS)}")
@@ -172,19 +172,19 @@ def apply_assist(model: mujoco.MjModel, assist: Mapping[str, Any] | None) -> Ass
                 value=scale, floor=0.0, start=scale,
                 target=float(adapt["target_m" if out.by_distance else "target_steps"]),
                 raise_below=None if below is None else float(below),
-                step=float(adapt.get("step", 0.1)), window=int(adapt.get("window", 10)),
+                step=float(adapt["step"]), window=int(adapt["window"]),
                 afresh=False, metric="assist_scale", label="assist scale",
                 apply=out.set_scale)
         except ValueError as e:
             raise ValueError(f"env.assist.adapt={adapt}: step > 0 and window >= 1 ({e})") from e
-    draw = assist.get("draw")
+    draw = assist["draw"]
     if draw is not None:
         lo, hi = (float(x) for x in draw)
         if not 0.0 <= lo <= hi:
             raise ValueError(f"env.assist.draw={draw}: [lo, hi] with 0 <= lo <= hi, the range "
                              "of each episode's factor of env.assist.scale")
         out.draw = (lo, hi)
-    fade = assist.get("fade_s")
+    fade = assist["fade_s"]
     if fade is not None:
         if not float(fade) > 0:
             raise ValueError(f"env.assist.fade_s={fade}: seconds > 0 over which each "

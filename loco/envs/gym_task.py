@@ -63,14 +63,14 @@ class LocoGymEnv(gym.Env):
 
         self.cfg = load_env_config(env, **overrides)
         self.task = build_task(self.cfg, n=1)
-        drop_groups(self.task, self.cfg.get("obs_exclude") or [])
+        drop_groups(self.task, self.task.cfg["obs_exclude"])
         self._norm = None
-        if self.cfg.get("obs_norm", False):  # the batched env's statistics (loco.envs.obs_norm)
+        if self.task.cfg["obs_norm"]:  # the batched env's statistics (loco.envs.obs_norm)
             from loco.envs.obs_norm import obs_norm_stats
 
-            self._norm = obs_norm_stats(self.cfg)
+            self._norm = obs_norm_stats(self.task.cfg)
         self.sim = BatchSim(self.task.model, 1, self.task.control_dt, self.task.fields,
-                            max_qvel=float(self.task.cfg.get("max_qvel", 200.0)))
+                            max_qvel=float(self.task.cfg["max_qvel"]))
         self.reward_term_names = list(self.task.reward.names)
         self.reward_weights = self.task.reward.weights.copy()
         dim = self.task.obs_dim

@@ -42,9 +42,9 @@ class MujocoBatchEnv(EnvBase):
         n = task.n
         super().__init__(batch_size=torch.Size([n]), device="cpu")
         self.task = task
-        drop_groups(task, task.cfg.get("obs_exclude") or [])
+        drop_groups(task, task.cfg["obs_exclude"])
         self.sim = BatchSim(task.model, n, task.control_dt, task.fields,
-                            max_qvel=float(task.cfg.get("max_qvel", 200.0)))
+                            max_qvel=float(task.cfg["max_qvel"]))
         if task.assist is not None and task.assist.per_world:  # per-world springs (draw, fade_s)
             self.sim.before_world = task.assist.apply_world
         self.n_worlds = n
@@ -88,7 +88,7 @@ class MujocoBatchEnv(EnvBase):
         self._ep_reward = torch.zeros(n, 1)
         self._ep_terms = torch.zeros(n, len(self.reward_term_names))
         self._obs_loc = self._obs_scale = None
-        if task.cfg.get("obs_norm", False):
+        if task.cfg["obs_norm"]:
             from loco.envs.obs_norm import obs_norm_stats
 
             self._obs_loc, self._obs_scale = obs_norm_stats(task.cfg)

@@ -42,7 +42,7 @@ def _stats(key: str) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(STATS_SEED)
     low, high = env.sim.ctrl_low, env.sim.ctrl_high
     obs = [env.reset()["observation"].numpy().copy()]
-    for _ in range(int(cfg.get("obs_norm_steps", 200))):
+    for _ in range(int(cfg["obs_norm_steps"])):
         action = torch.as_tensor(rng.uniform(low, high, (STATS_WORLDS, len(low))),
                                  dtype=torch.float32)
         nxt, done = env._advance(action)
