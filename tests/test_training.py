@@ -203,3 +203,21 @@ def test_multi_collector_workers_receive_new_weights():
         assert torch.allclose(next(it)["action"], torch.full((1,), high), atol=1e-3)
     finally:
         collector.shutdown()
+
+
+def test_evaluations_last_as_long_as_the_evaluation_env_allows():
+    """An `eval_env.max_episode_steps` longer than training's is what evaluations run to
+    (a walker trained on 5 s episodes is evaluated over 10 s); evaluations report the share
+    of episodes that lasted to the limit."""
+    from omegaconf import OmegaConf
+    from torchrl.envs.utils import RandomPolicy
+
+    from loco.loop.evaluation import evaluate_policy
+    from loco.loop.run import _max_steps, eval_env_config
+
+    cfg = make_cfg("+algo=sac", "env.max_episode_steps=50", "+eval_env.max_episode_steps=80")
+    assert _max_steps(cfg) == 80
+    assert _max_steps(make_cfg("+algo=sac", "env.max_episode_steps=50")) == 50
+    env = make_env(eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg), seed=0)
+    out = evaluate_policy(env, RandomPolicy(env.action_spec), 2, _max_steps(cfg))
+    assert out["eval_length"] == 80 and out["eval_lasted"] == 1.0  # Pendulum never falls

@@ -387,7 +387,10 @@ def _load_named(targets: Mapping[str, Any], states: Mapping[str, Any], what: str
 
 
 def _max_steps(cfg: DictConfig) -> int:
-    return int(cfg.env.get("max_episode_steps") or 100_000)
+    """Steps an evaluation episode may last: the evaluation env's episode length (its
+    `eval_env` overrides included)."""
+    env = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
+    return int(env.get("max_episode_steps") or 100_000)
 
 
 def _episode_stats(batch: TensorDictBase, term_names: list[str] | None = None) -> dict[str, float]:
