@@ -90,8 +90,10 @@ def test_every_stage_env_builds_and_steps(name):
     for k in range(max(1, len(stage_list(cfg)))):
         st = stage_config(cfg, k, Path("run")) if cfg.stages else cfg
         env_cfg = OmegaConf.to_container(st.env, resolve=True)
-        for each in (dict(env_cfg, num_worlds=min(2, env_cfg.get("num_worlds", 1))),
-                     eval_env_config(env_cfg, st)):
+        train = dict(env_cfg)
+        if "num_worlds" in train:
+            train["num_worlds"] = min(2, train["num_worlds"])
+        for each in (train, eval_env_config(env_cfg, st)):
             env = make_env(each, seed=0)
             td = env.rollout(3, break_when_any_done=False)
             assert torch.isfinite(td["next", "reward"]).all()

@@ -20,10 +20,11 @@ ARGS = [
 ]
 
 
-def test_sigkill_then_resume(tmp_path):
-    run_dir = tmp_path / "run"
+def _kill_after(run_dir, args: list[str], frames: int) -> dict:
+    """Start `loco.train args` into run_dir, SIGKILL it once its last checkpoint has
+    `frames` or more; the checkpoint it left."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "loco.train", *ARGS, f"hydra.run.dir={run_dir}"],
+        [sys.executable, "-m", "loco.train", *args, f"hydra.run.dir={run_dir}"],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
         env={**os.environ, "PYTHONWARNINGS": "ignore"},
     )
@@ -31,7 +32,7 @@ def test_sigkill_then_resume(tmp_path):
     deadline = time.time() + 240
     try:
         while time.time() < deadline and proc.poll() is None:
-            if last.is_file() and torch.load(last, weights_only=True)["frames"] >= 1000:
+            if last.is_file() and torch.load(last, weights_only=True)["frames"] >= frames:
                 break
             time.sleep(0.2)
         assert proc.poll() is None, f"run ended before it could be killed: {proc.stderr.read()}"
@@ -40,7 +41,13 @@ def test_sigkill_then_resume(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    killed_at = torch.load(last, weights_only=True)["frames"]
+    return torch.load(last, weights_only=True)
+
+
+def test_sigkill_then_resume(tmp_path):
+    run_dir = tmp_path / "run"
+    last = run_dir / "checkpoints" / "last.pt"
+    killed_at = _kill_after(run_dir, ARGS, 1000)["frames"]
     assert 1000 <= killed_at < 3000
 
     done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
@@ -95,25 +102,7 @@ def test_a_staged_run_killed_inside_a_stage_resumes_there(tmp_path):
     run_dir = tmp_path / "run"
     stages = ("stages=[{name:a,frames:1000},{name:b,frames:1000,set:{algo:{lr_actor:1e-4}}},"
               "{name:c,frames:1000,replay:empty}]")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "loco.train", *ARGS, stages, f"hydra.run.dir={run_dir}"],
-        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-        env={**os.environ, "PYTHONWARNINGS": "ignore"},
-    )
-    last = run_dir / "checkpoints" / "last.pt"
-    deadline = time.time() + 240
-    try:
-        while time.time() < deadline and proc.poll() is None:
-            if last.is_file() and torch.load(last, weights_only=True)["frames"] >= 1500:
-                break
-            time.sleep(0.2)
-        assert proc.poll() is None, f"run ended before it could be killed: {proc.stderr.read()}"
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    payload = torch.load(last, weights_only=True)
+    payload = _kill_after(run_dir, [*ARGS, stages], 1500)
     assert 1500 <= payload["frames"] < 2000 and payload["extra"]["run_stage"] == 1
     assert payload["stage_config"]["algo"]["lr_actor"] == 1e-4
 

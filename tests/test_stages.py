@@ -19,6 +19,22 @@ ARGS = ["+algo=ddpg", "progress=false", "algo.hidden=[32,32]", "frames_per_batch
         "total_frames=600", "checkpoint_every=0", "eval_every=0", "eval_episodes=1", STAGES]
 
 
+def _stopped_at(frames: int, cfg, run_dir, monkeypatch) -> None:
+    """Train ``cfg`` into ``run_dir`` and stop it (Ctrl-C) right after frame ``frames``."""
+    record = Run.record
+
+    def stop(self, batch, *args, **kw):
+        out = record(self, batch, *args, **kw)
+        if self.frames == frames:
+            raise KeyboardInterrupt
+        return out
+
+    monkeypatch.setattr(Run, "record", stop)
+    with pytest.raises(KeyboardInterrupt):
+        train_in_process(cfg, run_dir)
+    monkeypatch.setattr(Run, "record", record)
+
+
 def _actor(path) -> dict:
     return torch.load(path, weights_only=True)["modules"]["actor"]
 
@@ -50,18 +66,7 @@ def test_a_run_stopped_at_a_stage_boundary_resumes_the_same(tmp_path, monkeypatc
     """Stopped right after stage a's last checkpoint, the resumed run begins stage b from
     that checkpoint as the uninterrupted one does (it too reads it back): same weights."""
     whole = train_in_process(make_cfg(*ARGS), tmp_path / "whole")
-    record = Run.record
-
-    def stop_after_a(self, batch, *args, **kw):
-        out = record(self, batch, *args, **kw)
-        if self.frames == 300:
-            raise KeyboardInterrupt
-        return out
-
-    monkeypatch.setattr(Run, "record", stop_after_a)
-    with pytest.raises(KeyboardInterrupt):
-        train_in_process(make_cfg(*ARGS), tmp_path / "cut")
-    monkeypatch.setattr(Run, "record", record)
+    _stopped_at(300, make_cfg(*ARGS), tmp_path / "cut", monkeypatch)
     cut = tmp_path / "cut"
     assert torch.load(cut / "checkpoints" / "last.pt", weights_only=True)["frames"] == 300
     cfg = make_cfg(*ARGS, f"resume={cut}")
@@ -109,18 +114,7 @@ def test_a_staged_run_moved_elsewhere_resumes_inside_a_stage(tmp_path, monkeypat
     without that snapshot: the resume takes the modules from its own checkpoint."""
     import shutil
 
-    record = Run.record
-
-    def stop_at_300(self, batch, *args, **kw):
-        out = record(self, batch, *args, **kw)
-        if self.frames == 300:
-            raise KeyboardInterrupt
-        return out
-
-    monkeypatch.setattr(Run, "record", stop_at_300)
-    with pytest.raises(KeyboardInterrupt):
-        train_in_process(make_cfg(*SAC_VEC), tmp_path / "first")
-    monkeypatch.setattr(Run, "record", record)
+    _stopped_at(300, make_cfg(*SAC_VEC), tmp_path / "first", monkeypatch)
     moved = tmp_path / "moved"
     shutil.move(tmp_path / "first", moved)
     (moved / "checkpoints" / "stage_0_a.pt").unlink()  # a light copy: last.pt has it all

@@ -335,6 +335,12 @@ def validated(cfg: Mapping[str, Any]) -> dict[str, Any]:
     return _typed(schema, _builtin(data), "env", task)
 
 
+def validated_as(schema: type, cfg: Mapping[str, Any], name: str) -> dict[str, Any]:
+    """``cfg`` on ``schema`` (an env without a task, e.g. `ExosuitConfig`), as `validated`."""
+    data = OmegaConf.to_container(cfg, resolve=True) if OmegaConf.is_config(cfg) else dict(cfg)
+    return _typed(schema, _builtin(data), "env", name)
+
+
 def _builtin(value: Any) -> Any:
     """numpy scalars and arrays as Python numbers and lists (what a config holds)."""
     if isinstance(value, Mapping):

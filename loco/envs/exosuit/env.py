@@ -35,6 +35,7 @@ from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import Compose, EnvBase, RewardSum, StepCounter, TransformedEnv
 
 from loco.data.riiv import riiv, riiv_scale
+from loco.envs.config import ExosuitConfig, validated_as
 from loco.envs.exosuit.safety import (
     COMMAND_HIGH,
     COMMAND_LOW,
@@ -191,8 +192,8 @@ def _plain(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
 
 def make_device(cfg: Mapping[str, Any], seed: int | None = None) -> Device:
     """The surrogate or the TCP client named by ``cfg['device']``."""
-    kind = str(cfg.get("device", "surrogate"))
-    pid = int(cfg.get("participant", 1))
+    cfg = validated_as(ExosuitConfig, cfg, "exosuit")
+    kind, pid = str(cfg["device"]), int(cfg["participant"])
     if kind == "surrogate":
         if pid not in PARTICIPANTS:
             raise KeyError(f"env.participant={pid}: the surrogate has {sorted(PARTICIPANTS)}")
@@ -200,11 +201,7 @@ def make_device(cfg: Mapping[str, Any], seed: int | None = None) -> Device:
     if kind == "tcp":
         from loco.envs.exosuit.tcp import TcpDevice
 
-        t = dict(cfg.get("tcp") or {})
-        return TcpDevice(host=str(t.get("host", "127.0.0.1")), port=int(t.get("port", 7878)),
-                         participant=pid, timeout_s=float(t.get("timeout_s", 2.0)),
-                         reconnect_attempts=int(t.get("reconnect_attempts", 3)),
-                         reconnect_backoff_s=float(t.get("reconnect_backoff_s", 0.2)))
+        return TcpDevice(participant=pid, **cfg["tcp"])
     raise ValueError(f"env.device={kind!r}: choose surrogate or tcp.")
 
 
@@ -212,12 +209,12 @@ def make_exosuit_env(cfg: DictConfig | Mapping[str, Any], seed: int | None = Non
                      env_state: Mapping[str, Any] | None = None) -> EnvBase:
     """Factory for conf/env/exosuit.yaml: ExosuitEnv + StepCounter(samples_per_session)
     (sessions end truncated) + RewardSum. `env_state` is unused (no learned transforms)."""
-    c = _plain(cfg)
-    cost = dict(c.get("cost") or {})
+    c = validated_as(ExosuitConfig, _plain(cfg), "exosuit")  # defaults: loco.envs.config
+    cost = c["cost"]
     base = ExosuitEnv(
-        make_device(c, seed), strides_per_sample=int(c.get("strides_per_sample", 5)),
-        assist=bool(c.get("assist", True)), pressure_kpa=float(c.get("pressure_kpa", 206.8)),
-        w_state=float(cost.get("state", 1.0)), w_emg=float(cost.get("emg", 1.0)), seed=seed,
+        make_device(c, seed), strides_per_sample=int(c["strides_per_sample"]),
+        assist=bool(c["assist"]), pressure_kpa=float(c["pressure_kpa"]),
+        w_state=float(cost["state"]), w_emg=float(cost["emg"]), seed=seed,
     )
-    steps = int(c.get("max_episode_steps") or 30)
+    steps = int(c["max_episode_steps"])
     return TransformedEnv(base, Compose(StepCounter(max_steps=steps), RewardSum()))
