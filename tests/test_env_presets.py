@@ -39,3 +39,13 @@ def test_presets_set_what_they_say():
     assert list(plain.reward.terms) == ["alive", "footstep", "velocity_cost", "effort_cost"]
     swapped = make_cfg("+algo=sac_vec", "env=walk", "env/reward=gait_imitation").env
     assert list(swapped.reward.terms) == ["stand_alive", "imitation_pos", "imitation_vel"]
+
+
+def test_a_term_of_another_task_is_named_with_the_fix():
+    """`distance` (AmputeeWalk's) on Walk: one line naming the term and what it reads."""
+    from loco.envs.gym_task import load_env_config
+
+    cfg = load_env_config("walk", num_worlds=1, reward={"terms": {"distance": 1.0}})
+    env = make_env(cfg, seed=0)
+    with pytest.raises(KeyError, match=r"env.reward.terms.distance: the term reads 'pelvis_dx'"):
+        env.rollout(2)

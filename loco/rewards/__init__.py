@@ -69,7 +69,7 @@ class RewardSpec:
 
     def compute(self, s: Any, out: np.ndarray | None = None) -> np.ndarray:
         """Term values [N, n_terms] (finite: NaN/inf become 0)."""
-        cols = [np.asarray(TERMS[n](s), dtype=np.float64) for n in self.names]
+        cols = [np.asarray(self._term(n, s), dtype=np.float64) for n in self.names]
         n = len(cols[0]) if cols else 0
         if out is None:
             out = np.empty((n, len(cols)), np.float32)
@@ -77,6 +77,15 @@ class RewardSpec:
             out[:, j] = c
         np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
         return out
+
+    @staticmethod
+    def _term(name: str, s: Any) -> Any:
+        try:
+            return TERMS[name](s)
+        except AttributeError as e:  # the task's state lacks what the term reads
+            raise KeyError(f"env.reward.terms.{name}: the term reads {e.name!r}, which this "
+                           "task's state does not have; the term belongs to another task "
+                           "(see the reward presets in conf/env/reward/)") from None
 
     def scalar(self, terms: np.ndarray) -> np.ndarray:
         """Weighted sum [N, 1] (paper 000 Eq. 7)."""
