@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pandas as pd
 import pytest
 import torch
 from conftest import ROOT, make_cfg
@@ -110,3 +111,29 @@ def test_the_exosuit_experiment_is_the_aip_recipe_over_three_seeds():
         hc = compose("config", overrides=["+experiment=exosuit_surrogate"],
                      return_hydra_config=True)
     assert str(hc.hydra.sweeper.params.seed) == "0,1,2"
+
+
+def test_the_3d_walker_experiment_runs_through_all_its_stages(tmp_path, monkeypatch):
+    """`+experiment=walk3d_from_rest` with every stage cut to 100 frames (tiny networks,
+    short evaluations) runs end to end in one call: planar stages, the hand-over to the 3D
+    body under the assist, the new imitation_speed head, the start curricula."""
+    from conftest import train_in_process
+
+    import loco.loop.run as run_module
+
+    cfg = make_cfg("+experiment=walk3d_from_rest", "progress=false", "frames_per_batch=100",
+                   "env.num_worlds=2", "eval_every=0", "checkpoint_every=0",
+                   "algo.actor.hidden=16", "algo.critic.hidden=16", "buffer.batch_size=4",
+                   "algo.utd_ratio=0.02", "collector.init_random_frames=100")
+    OmegaConf.set_struct(cfg, False)
+    for st in cfg.stages:
+        st.frames, st.milestone_episodes = 100, 1
+    cfg.total_frames = 100 * len(cfg.stages)
+    monkeypatch.setattr(run_module, "_max_steps", lambda cfg: 20)
+    run = train_in_process(cfg, tmp_path)
+    assert run.frames == 1200
+    rows = pd.read_csv(tmp_path / "stages.csv")
+    assert rows.stage.tolist() == [st.name for st in cfg.stages]
+    last = torch.load(tmp_path / "checkpoints" / "stage_11_from_rest.pt", weights_only=True)
+    assert last["stage_config"]["env"]["body"] == "gait14dof22musc_et"
+    assert last["stage_config"]["env"]["reference_init_blend_adapt"]["judge_at"] == [0.0, 0.25]
