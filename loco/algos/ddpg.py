@@ -119,7 +119,7 @@ def update(loss: LossModule, batch, optims: dict, run: Run, critic_only: bool = 
 def critic_loss(loss: LossModule, batch) -> TensorDict:
     """`{loss_qvalue}` (TD3Loss.value_loss) or `{loss_value}` (DDPGLoss.loss_value): the
     same critic loss as the loss's forward, without computing the actor's (12 vs 17 ms per
-    critic-only step of ddpg_coord K=3, timed under load in session 6)."""
+    critic-only step of ddpg_coord with 3 policies)."""
     if isinstance(loss, TD3Loss):
         value, _ = loss.value_loss(batch)
         return TensorDict({"loss_qvalue": value})

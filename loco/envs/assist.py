@@ -12,9 +12,9 @@ curriculum of Yu, Turk & Liu 2018 ("Learning symmetric and low-energy locomotion
 uniformly from [lo, hi] at the world's reset (domain randomisation over the support: the
 policy, which does not observe it, must walk under weak springs too). ``fade_s: T`` lets
 each episode's assist fade linearly from its full value at the reset to none at T seconds: a
-helper for gait initiation only (session 23: from standing the walker lifts a foot without
-first shifting its weight over the other, and falls sideways in 0.4 s; trained under such a
-help it came to depend on it, `benchmarks/results/walk_init_fade.md`). Not in paper 000;
+helper for gait initiation only (from standing a walker may lift a foot without first
+shifting its weight over the other and fall sideways; trained under such a help, a walker
+can come to depend on it). Not in paper 000;
 results under an assist are not results of the unassisted body.
 """
 

@@ -281,7 +281,7 @@ class ExosuitTcpConfig:
     timeout_s: float = 2.0
     """s per reply; a late reply counts as a lost link."""
     reconnect_attempts: int = 3
-    """reconnections tried before the session stops."""
+    """reconnections tried before the run stops."""
     reconnect_backoff_s: float = 0.2
     """s between them."""
 

@@ -3,9 +3,8 @@
 ``foot_contact: {condim: 4, friction: [0.8, 0.02, 0.0001]}`` gives every foot geom of the body
 (``feet`` in its YAML) that contact dimension and (sliding, torsional, rolling) friction. The
 generated scenes use condim 3 (no torsional friction): a 3D walker could spin on a planted
-foot, and walking from standing was first learnt with torsional friction (sessions 23-25,
-made then by editing the scene file; `benchmarks/results/walk_init_rate_torsion_fa.md`).
-Set on the model after compiling, it gives the same model as the edited scene file.
+foot; walking from standing was first learnt with torsional friction. Set on the model
+after compiling, it gives the same model as a scene file edited to those values.
 """
 
 from __future__ import annotations
