@@ -32,6 +32,7 @@ algo:
   coord_hidden: [64]
   activation: relu
   critic_hidden: [256, 256]
+  critic_layer_norm: false # LayerNorm after each critic hidden layer (not in paper 004)
   milestone_episodes: 35   # paper 004 section 3: 35 test episodes per milestone
   critic_warmup_frames: 0  # per stage: critic-only updates for this many frames first
                            # (a stage's `critic_warmup_frames` overrides it)

@@ -98,11 +98,13 @@ def build(cfg: DictConfig, env, stage: int | None = None) -> dict[str, nn.Module
 
 
 def new_critic(cfg: DictConfig, env, obs_dim: int) -> nn.Module:
-    """Plain MLP critic on the observation groups (the keys the actor reads, so TD3Loss,
-    which passes only the actor's inputs on, finds them) and the action."""
+    """MLP critic on the observation groups (the keys the actor reads, so TD3Loss, which
+    passes only the actor's inputs on, finds them) and the action; `algo.critic_layer_norm`
+    adds LayerNorm after each hidden layer (not in paper 004; Ball et al. 2023 use it
+    against critic divergence)."""
     keys = [k for k, _ in observation_groups(env)]
     return q_critic(obs_dim, action_spec(env).shape[-1], cfg.algo.critic_hidden, "relu",
-                    obs_key=keys)
+                    obs_key=keys, layer_norm=bool(cfg.algo.get("critic_layer_norm", False)))
 
 
 def eval_policy(modules: dict[str, nn.Module]) -> nn.Module:

@@ -227,6 +227,29 @@ class WalkConfig(StartConfig, TaskConfig):
 
 
 @dataclass
+class WalkL2M2019Config(WalkConfig):
+    """Walk with osim-rl L2M2019Env's semantics where they differ from walk's
+    (`loco.envs.tasks.walk_l2m2019`): its action order, fibre muscle observations, field,
+    reward timing, round rules, start pose and defaults."""
+
+    name: str = "walk_l2m2019"
+    task: str = "walk_l2m2019"
+    difficulty: int = 3
+    """osim-rl's default: round 2 (targets at +-180 deg, 2 targets, 2,500 steps)."""
+    sink_r: list[float] = field(default_factory=lambda: [5.0, 7.0])
+    """m: [lo, hi] distance of each new target (osim-rl's 5-7)."""
+    field_spacing: float = 1.0
+    """m between the observed target-field points (osim-rl's code: 1.0)."""
+    max_episode_steps: int | None = None
+    """null: osim-rl's 1,000 steps, 2,500 at difficulty 3."""
+    muscle_obs: str = "fibre"
+    """fibre: force / Fmax, length and velocity / l_opt of the fibres (osim-rl's);
+    mtu: MuJoCo's normalised musculotendon quantities (walk's)."""
+    fibre_params: str | None = None
+    """the muscle parameter table (null: assets/models/reference/l2m2019_fibres.json)."""
+
+
+@dataclass
 class AmputeeWalkConfig(StartConfig, TaskConfig):
     """AmputeeWalk (paper 002) on the transfemoral amputee."""
 
@@ -240,6 +263,7 @@ class AmputeeWalkConfig(StartConfig, TaskConfig):
 
 
 SCHEMAS: dict[str, type] = {"stand": StandConfig, "walk": WalkConfig,
+                            "walk_l2m2019": WalkL2M2019Config,
                             "amputee_walk": AmputeeWalkConfig}
 
 

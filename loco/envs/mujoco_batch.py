@@ -69,8 +69,9 @@ class MujocoBatchEnv(EnvBase):
             episode_reward_terms=Unbounded((n, len(self.reward_term_names)), dtype=f32),
             shape=(n,),
         )
-        low = torch.as_tensor(self.sim.ctrl_low, dtype=f32).expand(n, -1)
-        high = torch.as_tensor(self.sim.ctrl_high, dtype=f32).expand(n, -1)
+        order = task.action_actuators if task.action_actuators is not None else slice(None)
+        low = torch.as_tensor(self.sim.ctrl_low[order], dtype=f32).expand(n, -1)
+        high = torch.as_tensor(self.sim.ctrl_high[order], dtype=f32).expand(n, -1)
         self.action_spec = Bounded(low=low.clone(), high=high.clone(), shape=(n, len(low[0])),
                                    dtype=f32)
         self.reward_spec = Composite(
@@ -159,8 +160,9 @@ class MujocoBatchEnv(EnvBase):
         task = self.task
         if task.assist is not None and task.assist.fade_s is not None:
             task.assist.fade_worlds(task.t * task.control_dt)
-        unstable = self.sim.step(action)
+        unstable = self.sim.step(task.to_ctrl(action))
         task.t += 1
+        task.after_step(self.sim)
         s = task.state(self.sim, action)
         obs = self._observe(s)
         terms = torch.empty(self.n_worlds, len(self.reward_term_names))

@@ -104,4 +104,12 @@ def registered(names: Sequence[str] | None = None) -> list[str]:
     return sorted(TERMS) if names is None else [n for n in names if n in TERMS]
 
 
-from loco.rewards import imitation, imu, l2m, shaping, stand, stepping  # noqa: E402,F401  (registers)
+from loco.rewards import (  # noqa: E402,F401  (registers)
+    imitation,
+    imu,
+    l2m,
+    l2m2019_rounds,
+    shaping,
+    stand,
+    stepping,
+)

@@ -65,10 +65,13 @@ class Task:
     fields: tuple[str, ...] = ("qpos", "qvel", "act", "actuator_force", "actuator_length",
                                "actuator_velocity", "sensordata")
 
+    # actuator index of each action slot (a permutation of the actuators; None: identity)
+    action_actuators: np.ndarray | None = None
+
     def __init__(self, cfg: Mapping[str, Any], body: BodySpec, n: int) -> None:
         self.cfg, self.body, self.n = cfg, body, int(n)
         self.model: mujoco.MjModel = body.model
-        self.episode_steps = int(cfg["max_episode_steps"])
+        self.episode_steps = int(cfg["max_episode_steps"] or 1000)  # a task may set its own
         self.control_dt = float(cfg["control_dt"])
         self.reward = RewardSpec.from_config(cfg["reward"])
         self.groups: dict[str, tuple[int, GroupFn]] = {}
@@ -90,6 +93,19 @@ class Task:
         """Metres worlds ``idx`` moved forward since their reset (None: not measured; the
         walk tasks measure it, for ``env.assist.adapt.target_m``)."""
         return None
+
+    def to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        """The actuator controls [N, nu] of an action batch: slot k drives actuator
+        ``action_actuators[k]`` (None: the model's actuator order)."""
+        if self.action_actuators is None:
+            return action
+        ctrl = np.empty_like(action)
+        ctrl[:, self.action_actuators] = action
+        return ctrl
+
+    def after_step(self, sim: BatchSim) -> None:
+        """Advance what the physics step changes before the observation is read (called
+        after each control step, not after resets; default: nothing)."""
 
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         raise NotImplementedError

@@ -210,6 +210,10 @@ class WalkTask(Task):
                 out = out | ended
         return out
 
+    def advance_field(self, s: SimpleNamespace) -> None:
+        """Move the target field on after a step (its timers, a new sink once reached)."""
+        self.field.update(s.pose, self.control_dt)
+
     def commit(self, s: SimpleNamespace, idx: np.ndarray | None = None) -> None:
         if idx is not None:  # after a reset: memory was set in `reset`
             return
@@ -217,7 +221,7 @@ class WalkTask(Task):
         self.acc_t = np.where(keep, s.step_duration, 0.0)
         self.acc_v = np.where(keep[:, None], s.step_del_v, 0.0)
         self.acc_e = np.where(keep, s.step_effort, 0.0)
-        self.field.update(s.pose, self.control_dt)
+        self.advance_field(s)
         self.contact = s.contact
         for piece in self.pieces:
             piece.commit(s)
