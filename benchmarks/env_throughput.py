@@ -15,6 +15,11 @@ Prints, in one run on one machine, for one task (default ``walk``):
 Bars (issue 4): (4) >= 85 % of the physics limit, (5) >= 1.5x the limit, (2) >= 75 %.
 
     python benchmarks/env_throughput.py [--task walk|stand|walk_planar|amputee_walk] [--seconds 4]
+        [--body <name or body YAML>] [--only raw gym batched collector multi]
+
+``--body`` runs the task on another body (``env.body``, e.g. the MyoLeg YAML of
+``python -m loco.assets_build myoleg``); ``--only`` runs some of the measurements (the raw
+physics limit always).
 """
 
 from __future__ import annotations
@@ -32,17 +37,25 @@ import torch  # noqa: E402
 
 from loco.envs.gym_task import load_env_config  # noqa: E402
 
+PARTS = ("raw", "gym", "batched", "collector", "multi")
 
-def raw_physics(task_name: str, seconds: float) -> tuple[float, int]:
+
+def _cfg(task_name: str, body: str | None = None, **kw) -> dict:
+    return load_env_config(task_name, **({"body": body} if body else {}), **kw)
+
+
+def raw_physics(task_name: str, seconds: float, body: str | None = None) -> tuple[float, int]:
     """mj_step/s under random excitation with falls reset; returns (rate, substeps)."""
     from loco.envs.mujoco_batch import build_task
 
-    task = build_task(load_env_config(task_name), n=1)
+    task = build_task(_cfg(task_name, body), n=1)
     m = task.model
     d = mujoco.MjData(m)
     k = int(round(task.control_dt / m.opt.timestep))
     key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, task.body.keyframe)
-    hq = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "pelvis_ty")]
+    l2m = task.l2m  # the pelvis height's qpos column: a free root's z, else pelvis_ty's
+    hq = l2m.free.q + 2 if l2m.free is not None else (
+        l2m.height_q if l2m.height_q is not None else l2m.root_q[1])
     fall, length = task.fall_height, task.episode_steps
     rng = np.random.default_rng(0)
     lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
@@ -63,23 +76,24 @@ def raw_physics(task_name: str, seconds: float) -> tuple[float, int]:
     return i * k / (time.perf_counter() - start), k
 
 
-def raw_physics_two_procs(task_name: str, seconds: float) -> float:
+def raw_physics_two_procs(task_name: str, seconds: float, body: str | None = None) -> float:
     """Sum of `raw_physics` rates of two concurrent processes: what the machine can give."""
     import multiprocessing as mp
 
     with mp.get_context("spawn").Pool(2) as pool:
-        rates = pool.starmap(raw_physics, [(task_name, seconds)] * 2)
+        rates = pool.starmap(raw_physics, [(task_name, seconds, body)] * 2)
     return sum(r for r, _ in rates)
 
 
-def gym_single(task_name: str, seconds: float) -> float:
+def gym_single(task_name: str, seconds: float, body: str | None = None) -> float:
     import gymnasium as gym
 
     import loco.envs  # noqa: F401
 
     ids = {"walk": "loco/Walk-v0", "stand": "loco/Stand-v0", "walk_planar": "loco/WalkPlanar-v0",
            "amputee_walk": "loco/AmputeeWalk-v0"}
-    env = gym.make(ids[task_name], disable_env_checker=True).unwrapped
+    env = gym.make(ids[task_name], disable_env_checker=True,
+                   **({"body": body} if body else {})).unwrapped
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     sp = env.action_space
@@ -96,10 +110,10 @@ def gym_single(task_name: str, seconds: float) -> float:
     return i / (time.perf_counter() - start)
 
 
-def batched(task_name: str, n: int, seconds: float) -> float:
+def batched(task_name: str, n: int, seconds: float, body: str | None = None) -> float:
     from loco.envs.mujoco_batch import MujocoBatchEnv, build_task
 
-    env = MujocoBatchEnv(build_task(load_env_config(task_name), n), seed=0)
+    env = MujocoBatchEnv(build_task(_cfg(task_name, body), n), seed=0)
     td = env.reset()
     actions = [env.action_spec.rand() for _ in range(64)]
     i = 0
@@ -113,17 +127,18 @@ def batched(task_name: str, n: int, seconds: float) -> float:
     return i * n / (time.perf_counter() - start)
 
 
-def _env_fn(task_name: str, n: int):
+def _env_fn(task_name: str, n: int, body: str | None = None):
     from loco.envs.mujoco_batch import make_loco_env
 
-    return make_loco_env(load_env_config(task_name, num_worlds=n), seed=0)
+    return make_loco_env(_cfg(task_name, body, num_worlds=n), seed=0)
 
 
-def collector(task_name: str, n: int, seconds: float, workers: int = 1) -> float:
+def collector(task_name: str, n: int, seconds: float, workers: int = 1,
+              body: str | None = None) -> float:
     from torchrl.collectors import Collector, MultiSyncCollector
     from torchrl.envs.utils import RandomPolicy
 
-    fn = functools.partial(_env_fn, task_name, n)
+    fn = functools.partial(_env_fn, task_name, n, body)
     probe = fn()
     policy = RandomPolicy(probe.action_spec)
     probe.close()
@@ -146,19 +161,23 @@ def main() -> None:
     ap.add_argument("--task", default="walk",
                     choices=["walk", "stand", "walk_planar", "amputee_walk"])
     ap.add_argument("--seconds", type=float, default=4.0)
+    ap.add_argument("--body", default=None, help="env.body: a body name or body YAML path")
+    ap.add_argument("--only", nargs="+", default=list(PARTS), choices=PARTS,
+                    help="the measurements to run (default: all)")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    s, task = args.seconds, args.task
+    s, task, body, only = args.seconds, args.task, args.body, set(args.only)
     print(f"machine: {platform.machine()}, {os.cpu_count()} logical cores, "
           f"{platform.processor() or platform.platform()}; Python {platform.python_version()}; "
           f"MuJoCo {mujoco.__version__}; torch {torch.__version__}")
-    mj_rate, k = raw_physics(task, s)
+    mj_rate, k = raw_physics(task, s, body)
     limit = mj_rate / k
-    print(f"task {task}: raw mj_step/s {mj_rate:,.0f}; substeps per control step {k}; "
-          f"physics limit {limit:,.0f} control steps/s (single core)")
-    two = raw_physics_two_procs(task, s) / k
-    print(f"raw physics, 2 concurrent processes: {two:,.0f} control steps/s "
-          f"= {two / limit:.2f}x the single-core limit (this machine's parallel capacity)")
+    print(f"task {task}, body {body or 'default'}: raw mj_step/s {mj_rate:,.0f}; substeps per "
+          f"control step {k}; physics limit {limit:,.0f} control steps/s (single core)")
+    two = raw_physics_two_procs(task, s, body) / k if "multi" in only else float("nan")
+    if "multi" in only:
+        print(f"raw physics, 2 concurrent processes: {two:,.0f} control steps/s "
+              f"= {two / limit:.2f}x the single-core limit (this machine's parallel capacity)")
     rows = []
 
     def row(name: str, rate: float, bar: float | None = None) -> None:
@@ -168,15 +187,22 @@ def main() -> None:
         rows.append((name, rate, frac, bar_s, ok))
         print(f"{name:<42} {rate:>10,.0f} /s  {frac:>6.0%} of limit  {bar_s:>7} {ok}", flush=True)
 
-    row("gymnasium single env (steps/s)", gym_single(task, s), 0.75)
-    for n in (1, 16, 64, 256):
-        row(f"batched TorchRL env N={n} (frames/s)", batched(task, n, s))
-    row("Collector, random policy, N=64", collector(task, 64, s), 0.85)
-    row("MultiSyncCollector 2 procs x N=64", collector(task, 64, s, workers=2), 1.5)
+    if "gym" in only:
+        row("gymnasium single env (steps/s)", gym_single(task, s, body), 0.75)
+    if "batched" in only:
+        for n in (1, 16, 64, 256):
+            row(f"batched TorchRL env N={n} (frames/s)", batched(task, n, s, body))
+    if "collector" in only:
+        row("Collector, random policy, N=64", collector(task, 64, s, body=body), 0.85)
+    if "multi" in only:
+        row("MultiSyncCollector 2 procs x N=64", collector(task, 64, s, workers=2, body=body),
+            1.5)
     print("\n| measurement | rate [/s] | fraction of physics limit | bar | |")
     print("|---|---|---|---|---|")
     print(f"| raw mj_step (x1/{k} = limit {limit:,.0f} control steps/s) | {mj_rate:,.0f} | | | |")
-    print(f"| raw physics, 2 processes (control steps/s) | {two:,.0f} | {two / limit:.0%} | | |")
+    if "multi" in only:
+        print(f"| raw physics, 2 processes (control steps/s) | {two:,.0f} | {two / limit:.0%} "
+              "| | |")
     for name, rate, frac, bar_s, ok in rows:
         print(f"| {name} | {rate:,.0f} | {frac:.0%} | {bar_s} | {ok} |")
 

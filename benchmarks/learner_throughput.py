@@ -7,10 +7,17 @@ One *update* = sample a batch + loss + backward + optimiser step(s) + target upd
 segment-priority write for `sac_vec`); the parts are timed separately so the sampling share
 is visible. `sac_vec` samples from a segment-PER buffer holding 250,000 transitions.
 
-    python benchmarks/learner_throughput.py [--quick] [--compile] [--recipes sac sac_vec ...]
+    python benchmarks/learner_throughput.py [--quick] [--compile] [--threads 1 2]
+        [--recipes sac sac_vec ...]
+
+Each update's matmul FLOPs are counted (`torch.utils.flop_counter.FlopCounterMode` over
+real updates: mm, addmm, bmm and their backward), so GFLOP/s is counted work over wall time,
+set against the machine's float32 matmul peak measured in the same run at the same thread
+count (``--threads``: 1 and all cores by default).
 
 Writes `benchmarks/results/learner_throughput.md` (or prints only, with --no-write).
-Bar (issue 11): sampling + priority update <= 25 % of an update's time.
+Bars: sampling + priority update <= 25 % of an update's time (issue 11); learner >= 60 %
+of the matmul peak on all cores (issue 45).
 """
 
 from __future__ import annotations
@@ -139,33 +146,41 @@ def sac_vec(fill: int = 250_000) -> Learner:
 
 
 def ddpg_coord() -> Learner:
-    from tensordict.nn import TensorDictModule  # noqa: F401
-    from torchrl.objectives import DDPGLoss, SoftUpdate, ValueEstimators
+    """The Stand recipe as `+experiment=stand_paper004` trains it (TD3 twins, 5-step
+    targets, the actor every 2nd update), at its widest stage (K=3 policies)."""
+    from torchrl.objectives import SoftUpdate
 
     from loco.algos import ddpg_coord
+    from loco.algos.common import action_spec
+    from loco.algos.ddpg import actor_due, critic_params, make_loss, update
     from loco.buffers import make_buffer
 
-    cfg = _cfg("+algo=ddpg_coord", "algo.n_policies=3", "env.num_worlds=16")
+    cfg = _cfg("+experiment=stand_paper004", "env.num_worlds=16")
     run, env, ro = _env_and_rollout(cfg, 16, 128)
-    modules = ddpg_coord.build(cfg, env, stage=0)
+    stage = len(cfg.algo.stages) - 1
+    modules = ddpg_coord.build(cfg, env, stage=stage)
     a = cfg.algo
-    loss = DDPGLoss(modules["actor"], modules["critic"], loss_function=a.loss_function,
-                    delay_actor=True, delay_value=True)
-    loss.make_value_estimator(ValueEstimators.TD0, gamma=float(a.gamma))
-    optims = [torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-              torch.optim.Adam(loss.value_network_params.flatten_keys().values(), a.lr_critic)]
+    loss = make_loss(cfg, {"actor": modules["actor"], "qvalue": modules["critic"]},
+                     action_spec(env))
+    optims = {"actor": torch.optim.Adam(modules["actor"].parameters(), a.lr_actor),
+              "critic": torch.optim.Adam(critic_params(loss), a.lr_critic)}
     target = SoftUpdate(loss, tau=float(a.tau))
     buf = make_buffer(cfg.buffer, torch.device("cpu"))
     buf.extend(ro.reshape(-1))
     k = len(modules["actor"].module.units)
+    count = [0]
 
     def step(td):
-        out = _sgd(optims, loss(td))
-        target.step()
+        due = actor_due(a, count[0])
+        count[0] += 1
+        out = update(loss, td, optims, run, critic_only=not due)
+        if due:
+            target.step()
         return out
 
-    return Learner(f"ddpg_coord (stand, K={k} policies + coordinator)",
-                   f"{buf.batch_size} transitions", buf.sample, step)
+    return Learner(f"ddpg_coord (stand TD3, K={k} policies + coordinator)",
+                   f"{buf.batch_size} transitions", buf.sample, step,
+                   notes=["actor every 2nd update"])
 
 
 def ppo() -> Learner:
@@ -204,6 +219,48 @@ def ppo() -> Learner:
 RECIPES = {"sac": sac, "sac_vec": sac_vec, "ddpg_coord": ddpg_coord, "ppo": ppo}
 
 
+def matmul_peak(seconds: float = 2.0, n: int = 1024) -> float:
+    """float32 GFLOP/s of an n x n matmul at the current thread count (the best of 3)."""
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    best = 0.0
+    for _ in range(3):
+        a @ b
+        start, k = time.perf_counter(), 0
+        while time.perf_counter() - start < seconds / 3 or k < 3:
+            a @ b
+            k += 1
+        best = max(best, 2 * n ** 3 * k / (time.perf_counter() - start) / 1e9)
+    return best
+
+
+def flops_per_update(lr: Learner, updates: int = 4) -> float:
+    """Matmul FLOPs of one update (mean over ``updates`` real ones), counted with PyTorch's
+    FLOP formulas (`torch.utils.flop_counter.flop_registry`: mm, addmm, bmm, convolutions,
+    attention, forward and backward) on every op dispatched. (FlopCounterMode itself also
+    tracks modules, which trips over TensorDict parameters.)"""
+    from torch.utils._python_dispatch import TorchDispatchMode
+    from torch.utils.flop_counter import flop_registry
+
+    class Count(TorchDispatchMode):
+        total = 0
+
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            kwargs = kwargs or {}
+            out = func(*args, **kwargs)
+            formula = flop_registry.get(func._overloadpacket)
+            if formula is not None:
+                Count.total += formula(*args, **kwargs, out_val=out)
+            return out
+
+    with Count():
+        for _ in range(updates):
+            td = lr.sample()
+            lr.step(td)
+            if lr.after:
+                lr.after(td)
+    return Count.total / updates
+
+
 def time_learner(lr: Learner, seconds: float, compiled: bool = False) -> dict[str, float]:
     """Mean seconds of sample / step / after, over as many updates as fit in `seconds`."""
     step = lr.step
@@ -240,14 +297,24 @@ def main(argv: list[str] | None = None) -> list[dict]:
     ap.add_argument("--recipes", nargs="*", default=list(RECIPES))
     ap.add_argument("--no-write", action="store_true")
     ap.add_argument("--out", type=Path, default=OUT, help="results file (Markdown)")
+    ap.add_argument("--threads", nargs="*", type=int, default=sorted({1, os.cpu_count() or 1}),
+                    help="torch thread counts to measure at")
     args = ap.parse_args(argv)
-    torch.set_num_threads(1)
     seconds = 2.0 if args.quick else args.seconds
     rows = []
+    peaks = {}
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        peaks[threads] = matmul_peak()
+        print(f"matmul peak at {threads} thread(s): {peaks[threads]:.1f} GFLOP/s", flush=True)
+    torch.set_num_threads(1)
     for name in args.recipes:
         lr = RECIPES[name]()
-        modes = [False] + ([True] if args.compile else [])
-        for compiled in modes:
+        flops = flops_per_update(lr)
+        modes = [(th, False) for th in args.threads] + (
+            [(args.threads[0], True)] if args.compile else [])
+        for threads, compiled in modes:
+            torch.set_num_threads(threads)
             try:
                 t = time_learner(lr, seconds, compiled)
             except Exception as err:  # a compile failure is a result, not a crash
@@ -255,32 +322,38 @@ def main(argv: list[str] | None = None) -> list[dict]:
                 print(f"{lr.name:<60} compile FAILED: {err!r}"[:300], flush=True)
                 continue
             total = t["sample"] + t["update"] + t["after"]
-            row = {"recipe": lr.name, "batch": lr.batch,
+            gflops = flops / total / 1e9
+            row = {"recipe": lr.name, "batch": lr.batch, "threads": threads,
+                   "gflop_per_update": flops / 1e9, "gflops": gflops,
+                   "peak_share": gflops / peaks[threads],
                    "mode": "compile" if compiled else "eager",
                    "updates_per_s": 1.0 / total, "sample_ms": 1e3 * t["sample"],
                    "update_ms": 1e3 * t["update"], "priority_ms": 1e3 * t["after"],
                    "replay_share": (t["sample"] + t["after"]) / total, "n": t["n"],
                    "warmup_s": t["warmup"], "notes": "; ".join(lr.notes)}
             rows.append(row)
-            print(f"{lr.name:<60} {row['mode']:<8} {row['updates_per_s']:7.1f} upd/s  "
+            print(f"{lr.name:<60} {row['mode']:<8} {threads} thr {row['updates_per_s']:7.1f} "
+                  f"upd/s  {gflops:.1f} GFLOP/s ({row['peak_share']:.0%} of peak)  "
                   f"sample {row['sample_ms']:.2f} ms  update {row['update_ms']:.2f} ms  "
                   f"priority {row['priority_ms']:.2f} ms  replay share "
                   f"{row['replay_share']:.0%}", flush=True)
+    torch.set_num_threads(1)
     if not args.no_write:
-        write(rows, seconds, args)
+        write(rows, seconds, args, peaks)
     return rows
 
 
 def table_row(r: dict) -> str:
     """One Markdown row of the learner table (a failed compile keeps its error)."""
     if "error" in r:
-        return f"| {r['recipe']} | | {r['mode']} | failed | | | | | {r['error']} |"
-    return (f"| {r['recipe']} | {r['batch']} | {r['mode']} | {r['updates_per_s']:.1f} "
-            f"| {r['sample_ms']:.2f} | {r['update_ms']:.2f} | {r['priority_ms']:.2f} "
-            f"| {r['replay_share']:.0%} | {r['notes']} |")
+        return f"| {r['recipe']} | | {r['mode']} | | failed | | | | | | | | {r['error']} |"
+    return (f"| {r['recipe']} | {r['batch']} | {r['mode']} | {r['threads']} "
+            f"| {r['updates_per_s']:.1f} | {r['gflop_per_update']:.3f} | {r['gflops']:.1f} "
+            f"| {r['peak_share']:.0%} | {r['sample_ms']:.2f} | {r['update_ms']:.2f} "
+            f"| {r['priority_ms']:.2f} | {r['replay_share']:.0%} | {r['notes']} |")
 
 
-def write(rows: list[dict], seconds: float, args) -> None:
+def write(rows: list[dict], seconds: float, args, peaks: dict[int, float]) -> None:
     import mujoco
     import torchrl
 
@@ -290,15 +363,17 @@ def write(rows: list[dict], seconds: float, args) -> None:
         "",
         f"- machine: {platform.machine()}, {os.cpu_count()} logical cores, "
         f"{platform.platform()}; Python {platform.python_version()}; torch {torch.__version__}"
-        f"; torchrl {torchrl.__version__}; MuJoCo {mujoco.__version__}; 1 torch thread; CPU",
+        f"; torchrl {torchrl.__version__}; MuJoCo {mujoco.__version__}; CPU",
+        "- float32 matmul peak (1024 x 1024, best of 3): " + ", ".join(
+            f"{th} thread(s) {p:.1f} GFLOP/s" for th, p in peaks.items()),
         f"- {seconds:.0f} s per measurement after 3 warm-up updates; command line: "
         f"`{' '.join(sys.argv)}`",
         "- update = sample + loss + backward + optimiser step + target update (+ priority "
         "write); replay share = (sample + priority write) / update; bar <= 25 %",
         "",
-        "| recipe | batch | mode | updates/s | sample ms | loss+step ms | priority ms "
-        "| replay share | notes |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| recipe | batch | mode | threads | updates/s | GFLOP/update | GFLOP/s | of peak "
+        "| sample ms | loss+step ms | priority ms | replay share | notes |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [table_row(r) for r in rows]
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -145,8 +145,9 @@ def main() -> None:
         print(lines[-1], flush=True)
 
     lines += ["", "## 2. Learner updates/s (paper batch sizes)", "",
-              "| recipe | batch | mode | updates/s | sample ms | loss+step ms | priority ms "
-              "| replay share (bar <= 25 %) | notes |", "|---|---|---|---|---|---|---|---|---|"]
+              "| recipe | batch | mode | threads | updates/s | GFLOP/update | GFLOP/s | of peak "
+              "| sample ms | loss+step ms | priority ms | replay share (bar <= 25 %) | notes |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     largs = ["--no-write", "--seconds", "2" if args.quick else "8"]
     rows = lrnb.main(largs + (["--compile"] if args.compile else []))
     lines += [lrnb.table_row(r) for r in rows]

@@ -7,7 +7,9 @@ tests compare against (``reference/osim_moment_arms.json``); and ``VALIDATION.md
 Options: ``--osim-dir`` (default ``../shared/reference/osim`` next to the repository),
 ``--out`` (default ``assets/models``), ``--amputee-strength`` (paper 002's 1.5 writes
 ``transfemoral_amputee_strong*.xml`` in addition). ``python -m loco.assets_build check
-<body yaml>`` checks a body against the tasks instead (`loco.assets_build.check`).
+<body yaml>`` checks a body against the tasks instead (`loco.assets_build.check`);
+``python -m loco.assets_build myoleg [--out DIR]`` converts MyoSuite's MyoLeg from the
+installed myo-sim package into a loco body (`loco.assets_build.myoleg`).
 """
 
 from __future__ import annotations
@@ -146,6 +148,10 @@ def main(argv: list[str] | None = None) -> None:
         from loco.assets_build.check import main as check
 
         return check(argv[1:])
+    if argv[:1] == ["myoleg"]:  # python -m loco.assets_build myoleg [--out DIR]
+        from loco.assets_build.myoleg import main as myoleg
+
+        return myoleg(argv[1:])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--osim-dir", type=Path, default=REPO.parent / "shared/reference/osim")
     ap.add_argument("--out", type=Path, default=REPO / "assets/models")

@@ -2,7 +2,8 @@
 
 Score = R_alive + R_grf - Cost / sum(cost weights); the config lists the cost terms under
 ``reward.normalise`` with weights 1, 8, 8, 8, 64, 64, 8, 8, 512 (Eq. 3-7).
-State attributes: ``grf`` [N, 6], ``activation`` [N, 22], ``pelvis_height``,
+State attributes: ``grf`` [N, 6], ``activation`` [N, n_muscles] (scaled by
+sqrt(effort_muscles / n_muscles) when the body YAML sets ``effort_muscles``), ``pelvis_height``,
 ``pelvis_height0`` [N], ``pelvis_lin_vel``, ``pelvis_ang_vel`` [N, 3], ``joint_angles``,
 ``joint_delta`` [N, 8], ``pelvis_pitch``, ``pelvis_roll`` [N], ``hip_adduction`` [N, 2].
 """

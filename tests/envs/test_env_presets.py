@@ -21,7 +21,8 @@ def test_each_preset_composes_and_builds(preset):
     group = preset.split("=")[0]
     extra = ["env/start=push"] if group == "curriculum" else []  # a curriculum needs ranges
     over = f"{'+' if group in PLUS else ''}env/{preset}"
-    task = "amputee_walk" if preset == "reward=amputee_imitation" else "walk"  # its terms
+    task = {"reward=amputee_imitation": "amputee_walk",  # the task whose state has its terms
+            "reward=l2m2019_osim": "walk_l2m2019"}.get(preset, "walk")
     cfg = make_cfg("+algo=sac_vec", f"env={task}", "env.num_worlds=2", *extra, over)
     env = make_env(OmegaConf.to_container(cfg.env, resolve=True), seed=0)
     env.rollout(3, break_when_any_done=False)

@@ -1240,19 +1240,3 @@ def test_a_body_without_the_parts_the_walk_task_reads_names_the_key_and_the_choi
     with pytest.raises(BodySpecError, match=r"no site 'nohead' \(env.parts.head\); set "
                                             r"env.parts to names of its bodies \[.*'pelvis'"):
         build_task(cfg)
-
-
-def test_a_free_joint_root_is_refused_by_the_l2m_state_not_run_one_step_at_a_time():
-    from types import SimpleNamespace
-
-    import mujoco
-
-    from loco.envs.body import BodySpecError
-    from loco.envs.l2m_state import L2MBody
-
-    m = mujoco.MjModel.from_xml_string(
-        "<mujoco><worldbody><body name='pelvis'><freejoint name='root'/>"
-        "<geom size='0.1'/></body></worldbody></mujoco>")
-    with pytest.raises(BodySpecError, match=r"\['pelvis_tx', 'pelvis_ty'\] are not in its "
-                                            r"MJCF \(its root joints: \['root'\]\)"):
-        L2MBody(SimpleNamespace(model=m, name="myoleg", root_joints=["root"]))

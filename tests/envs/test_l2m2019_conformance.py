@@ -1,7 +1,10 @@
 """`env=walk_l2m2019` against osim-rl's own code, term by term, on the same states.
 
-osim-rl 3.0.11 (PyPI sdist, Apache-2.0; `.ci/run` installs it with ``--no-deps``) drives
-OpenSim, which is not installed: its ``L2M2019Env`` runs here on a stand-in for the OpenSim
+osim-rl 3.0.11 (PyPI sdist, Apache-2.0) drives OpenSim, which is not installed. `.ci/run`
+puts it in a folder of its own, off the import path (``pip install --no-deps --target
+<venv>/osim-rl osim-rl==3.0.11``: its sdist also ships top-level ``envs`` and ``cmaes``
+packages, the latter shadowing optuna's); ``LOCO_OSIM_RL`` names another folder. Without
+it the tests skip. its ``L2M2019Env`` runs here on a stand-in for the OpenSim
 model whose state description is read off loco's MuJoCo worlds after each step (this file's
 `state_desc`, written from the MuJoCo data and the OpenSim muscle parameters, independently
 of loco's L2M state code). Everything else is osim-rl's: its reset, step, action mapping,
@@ -16,8 +19,10 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import sys
 import types
+from pathlib import Path
 from types import SimpleNamespace
 
 import mujoco
@@ -29,7 +34,11 @@ from conftest import make_cfg
 from loco.envs import make_env
 from loco.paths import assets_dir
 
-pytest.importorskip("osim", reason="osim-rl (pip install --no-deps osim-rl==3.0.11)")
+OSIM_RL = Path(os.environ.get("LOCO_OSIM_RL", Path(sys.prefix) / "osim-rl"))
+pytestmark = pytest.mark.skipif(
+    not (OSIM_RL / "osim" / "env" / "osim.py").is_file(),
+    reason=f"osim-rl not in {OSIM_RL} (pip install --no-deps --target {OSIM_RL} "
+           "osim-rl==3.0.11)")
 
 SIDES = ("r", "l")
 L2M = ("abd", "add", "iliopsoas", "glut_max", "hamstrings", "rect_fem", "vasti", "bifemsh",
@@ -84,13 +93,16 @@ class FakeOsimModel(_Absorb):
 
 @pytest.fixture(scope="module")
 def osim_env_cls():
-    saved = {k: sys.modules.get(k) for k in ("opensim", "gym", "gym.spaces")}
+    """osim-rl's modules, imported from its folder with OpenSim and gym stood in for; the
+    import path and module table are as they were afterwards."""
+    before = set(sys.modules)
     gym = types.ModuleType("gym")
     gym.Env = object
     gym.spaces = types.ModuleType("gym.spaces")
     gym.spaces.Box = lambda lo, hi: (lo, hi)
     sys.modules.update({"opensim": types.ModuleType("opensim"), "gym": gym,
                         "gym.spaces": gym.spaces})
+    sys.path.insert(0, str(OSIM_RL))
     try:
         from envs.target import v_tgt_field
         from osim.env.osim import L2M2019Env
@@ -98,11 +110,9 @@ def osim_env_cls():
         v_tgt_field.interpolate = SimpleNamespace(interp2d=_Interp2d)
         yield L2M2019Env, v_tgt_field
     finally:
-        for k, v in saved.items():
-            if v is None:
-                sys.modules.pop(k, None)
-            else:
-                sys.modules[k] = v
+        sys.path.remove(str(OSIM_RL))
+        for k in set(sys.modules) - before:
+            sys.modules.pop(k, None)
 
 
 class _Random:

@@ -41,6 +41,28 @@ def test_effort_cost_is_accumulated_squared_activation():
     assert TERMS["effort_cost"](s).tolist() == pytest.approx([-0.07, 0.0])
 
 
+# ---- L2M2019 round rules (osim-rl get_reward_1 / get_reward_2) ------------------------------
+def test_each_round_pays_its_own_velocity_cost():
+    s = S(footstep_new=np.array([True, True, False]), step_del_v=a([0.3, 0.4], [0.3, 0.4],
+                                                                  [1.0, 0.0]),
+          round2=np.array([False, True, True]))
+    assert TERMS["velocity_cost_r1"](s).tolist() == pytest.approx([-0.5, 0.0, 0.0])
+    assert TERMS["velocity_cost_r2"](s).tolist() == pytest.approx([0.0, -0.5, 0.0])
+
+
+def test_round_one_success_pays_one_and_the_footstep_duration_again():
+    s = S(success=np.array([True, True, False, True]),
+          footstep_new=np.array([True, False, True, True]),
+          step_duration=np.array([0.4, 0.3, 0.2, 0.5]),
+          round2=np.array([False, False, False, True]))
+    assert TERMS["success_bonus"](s).tolist() == pytest.approx([1.4, 1.0, 0.0, 0.0])
+
+
+def test_round_two_pays_a_held_target():
+    s = S(target_reached=np.array([True, False, True]), round2=np.array([True, True, False]))
+    assert TERMS["target_reached"](s).tolist() == [1.0, 0.0, 0.0]
+
+
 # ---- shaping (paper 000 Eq. 11-15) ----------------------------------------------------------
 def test_crossing_legs_triple_product():
     # head up, both feet 0.2 m ahead, 0.1 m to their side, 1 m down (x fwd, y left, z up)

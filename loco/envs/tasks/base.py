@@ -11,6 +11,7 @@ accumulators, targets). ``task.reset(sim, idx)`` puts worlds ``idx`` in their in
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
@@ -37,8 +38,6 @@ def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
     name = str(cfg.get("body", "gait14dof22musc"))
     spec_path = models / "bodies" / f"{name}.yaml"
     if not spec_path.is_file():
-        from pathlib import Path
-
         spec_path = Path(name)
     if not spec_path.is_file():
         known = sorted(f.stem for f in (models / "bodies").glob("*.yaml"))
@@ -52,7 +51,10 @@ def load_task_body(cfg: Mapping[str, Any]) -> BodySpec:
         scenes = raw.get("mjcf", {})
         if terrain not in scenes:
             raise KeyError(f"body {name} has no {terrain!r} scene; choose from {list(scenes)}")
-        mjcf = models / scenes[terrain]
+        scene = Path(scenes[terrain])
+        # a shipped body's scenes are under assets/models/; another YAML's next to it
+        mjcf = (models / scene if spec_path.parent == models / "bodies"
+                or not (spec_path.parent / scene).is_file() else spec_path.parent / scene)
     body = load_body(mjcf, raw)
     apply_foot_contact(body.model, body.foot_geoms, cfg.get("foot_contact"))
     return body

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from loco.data.cycle import interp_phase
-from loco.envs.body import BodySpec
+from loco.envs.body import BodySpec, BodySpecError
 from loco.envs.l2m_state import L2MBody
 from loco.envs.tasks.gait_reference import load_gait, pelvis_cycle
 from loco.envs.tasks.imu import load_imu_reference, quat_to_rpy
@@ -92,6 +92,10 @@ class ReferenceStart:
         self.curriculum = blend_curriculum(  # a self-paced lower bound, maybe
             cfg, {"blend": self.blend, "velocity": self.vel_scale})
         self.model, self.l2m = model, l2m
+        if l2m.free is not None:
+            raise BodySpecError(f"env.reference_init: mid-gait starts set the pelvis through "
+                                f"slide and hinge root joints; body {body.name} has a free "
+                                "root (root.free): set env.reference_init=0")
         self.feet = np.array([model.geom(g).id for gs in body.feet.values() for g in gs], int)
         slides = [j for j in body.root_joints
                   if model.joint(j).type[0] == mujoco.mjtJoint.mjJNT_SLIDE]

@@ -8,7 +8,10 @@ change since the previous step), ``muscle_act`` 22 (activation), ``muscle_force`
 per episode: the paper's "random values summarising the velocity field").
 Score: the ``stand_*`` terms of `loco.rewards.stand` (Eq. 1-8), weights in
 conf/env/reward/stand_score.yaml.
-The episode ends (terminated) when the pelvis drops below ``fall_height``.
+The episode ends (terminated) when the pelvis drops below ``fall_height``; a body whose
+start already reads below it is refused (`loco.envs.l2m_state.start_height_problem`).
+The 22 muscle values are the body's muscles pooled into the 11 L2M groups per leg
+(`loco.envs.muscle_groups`), so a body of any muscle count has this layout.
 """
 
 from __future__ import annotations
@@ -19,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from loco.envs.body import BodySpec
-from loco.envs.l2m_state import L2MBody
+from loco.envs.body import BodySpec, BodySpecError
+from loco.envs.l2m_state import L2MBody, start_height_problem
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
 
@@ -49,6 +52,9 @@ class StandTask(Task):
         super().__init__(cfg, body, n)
         self.l2m = L2MBody(body)
         self.fall_height = float(cfg["fall_height"])
+        fallen = start_height_problem(self.l2m, self.fall_height)
+        if fallen:  # every episode would be one step long
+            raise BodySpecError(fallen)
         self.prev_angles = np.zeros((n, 8))
         self.height0 = np.zeros(n)
         self.random = np.zeros((n, 3))

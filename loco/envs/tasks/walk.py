@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from loco.envs.body import BodySpec, BodySpecError
-from loco.envs.l2m_state import L2MBody
+from loco.envs.l2m_state import L2MBody, start_height_problem
 from loco.envs.sim import BatchSim
 from loco.envs.tasks.base import Task
 from loco.envs.tasks.gait_reference import load_gait
@@ -53,6 +53,9 @@ class WalkTask(Task):
         m = self.model
         terms = set(self.reward.names)
         self.fall_height = float(cfg["fall_height"])
+        fallen = start_height_problem(self.l2m, self.fall_height)
+        if fallen:  # every episode would end after its first step
+            raise BodySpecError(fallen)
         self.field = VTgtField(n, int(cfg["difficulty"]), float(cfg["field_spacing"]),
                                tuple(cfg["sink_r"]), rng=self.rng)
         self.pelvis_body, self.foot_l, self.foot_r, self.head_site = body_parts(m, cfg["parts"])

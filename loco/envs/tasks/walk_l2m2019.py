@@ -49,6 +49,9 @@ class WalkL2M2019Task(WalkTask):
             raise ValueError("env.reference_init: walk_l2m2019 starts at osim-rl's INIT_POSE; "
                              "use env=walk for mid-gait starts")
         m = self.model
+        if self.l2m.free is not None:
+            raise BodySpecError(f"body {body.name}: walk_l2m2019 reads osim-rl's pelvis "
+                                "coordinates (slide and hinge root joints), not a free joint")
         self.round2 = int(cfg["difficulty"]) == 3
         steps = cfg.get("max_episode_steps")
         self.episode_steps = int(steps) if steps else (2500 if self.round2 else 1000)
