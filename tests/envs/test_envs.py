@@ -1026,15 +1026,20 @@ def test_gymnasium_id_applies_obs_exclude_and_obs_norm_like_the_batched_env():
 
 
 def test_gymnasium_episode_length_and_fall():
+    from loco.envs.body import BodySpecError
     from loco.envs.gym_task import LocoGymEnv
 
     env = LocoGymEnv("stand", max_episode_steps=7)
     env.reset(seed=0)
     flags = [env.step(np.zeros(22, np.float32))[2:4] for _ in range(7)]
     assert flags[-1] == (False, True) and all(f == (False, False) for f in flags[:-1])
-    env = LocoGymEnv("walk", fall_height=2.0)  # the pelvis is always "fallen"
+    with pytest.raises(BodySpecError, match="env.fall_height=2.0"):  # fallen at the start
+        LocoGymEnv("walk", fall_height=2.0)
+    env = LocoGymEnv("walk")  # unexcited, the body collapses: terminated, not truncated
     env.reset(seed=0)
-    assert env.step(np.zeros(22, np.float32))[2:4] == (True, False)
+    flags = [env.step(np.zeros(22, np.float32))[2:4] for _ in range(300)]
+    end = flags.index((True, False))
+    assert 1 < end < 300 and all(f == (False, False) for f in flags[:end])
 
 
 # ---- training end to end -----------------------------------------------------------------------
