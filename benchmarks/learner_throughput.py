@@ -353,25 +353,18 @@ def table_row(r: dict) -> str:
             f"| {r['priority_ms']:.2f} | {r['replay_share']:.0%} | {r['notes']} |")
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 def write(rows: list[dict], seconds: float, args, peaks: dict[int, float]) -> None:
     import mujoco
     import torchrl
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))  # a sibling product benchmark
+    from physics_throughput import cpu_name
 
     lines = [
         "# Learner throughput (`python benchmarks/learner_throughput.py"
         + (" --quick" if args.quick else "") + (" --compile" if args.compile else "") + "`)",
         "",
-        f"- machine: {platform.machine()} ({_cpu_model()}), {os.cpu_count()} logical cores, "
+        f"- machine: {platform.machine()} ({cpu_name()}), {os.cpu_count()} logical cores, "
         f"{platform.platform()}; Python {platform.python_version()}; torch {torch.__version__}"
         f"; torchrl {torchrl.__version__}; MuJoCo {mujoco.__version__}; CPU",
         "- float32 matmul peak (1024 x 1024, best of 3): " + ", ".join(
