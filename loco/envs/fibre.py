@@ -14,8 +14,9 @@ length:
 - fibre velocity ``v_f = v_mtu cos(alpha)`` (d l_f / dt with a rigid tendon);
 - fibre force ``F_f = F_tendon / cos(alpha)``, ``F_tendon = -actuator_force`` (N, pulling).
 
-An elastic tendon (OpenSim's) stretches under load, so OpenSim's fibres are shorter than
-these by the tendon strain (standing rect_fem: ~0.76 l_opt in OpenSim's equilibrium).
+With the tendon unloaded these are OpenSim's values (rect_fem at osim-rl's INIT_POSE:
+0.762 l_opt, as osim-rl reports it); under load OpenSim's elastic tendon stretches and its
+fibres are shorter than these by the tendon strain.
 """
 
 from __future__ import annotations
