@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from loco.envs.vtgt import D_DEC, VTgtField
+from loco.envs.vtgt import D_DEC, N_TARGETS, VTgtField
 
 HALF = 20.0  # m: the map spans +-HALF around its centre
 RES = 2  # map nodes per metre (osim-rl's res_map)
@@ -67,17 +67,12 @@ class MapField(VTgtField):
     def update(self, pose: np.ndarray, dt: float) -> np.ndarray:
         before = self.i_target.copy()
         hit = super().update(pose, dt)
-        new = hit & (before < self.i_target) & (before < self._n_new())
+        new = hit & (before < N_TARGETS[self.difficulty])  # a new sink was drawn
         if new.any():
             idx = np.flatnonzero(new)
             self.centre[idx] = pose[idx, :2]
             self._tabulate(idx)
         return hit
-
-    def _n_new(self) -> float:
-        from loco.envs.vtgt import N_TARGETS
-
-        return N_TARGETS[self.difficulty]
 
     # ---- sampling: bilinear on the map, clamped to its edge -----------------------------
     def _vel(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -108,7 +108,8 @@ class WalkL2M2019Task(WalkTask):
     def after_step(self, sim: BatchSim) -> None:
         """osim-rl's order after a step: the reward reads the field as it was, then the
         field is updated (a new sink once one is held) and observed."""
-        pose = self.pose(self.l2m.compute(sim.buf))
+        root_q, _ = self.l2m.root(sim.buf["qpos"], sim.buf["qvel"])  # (not the whole state)
+        pose = self.pose({"root_q": root_q})
         self._v_tgt_before = self.field.at(pose[:, None, :2])[:, 0]
         self._hit = self.field.update(pose, self.control_dt)
 
