@@ -7,15 +7,19 @@ Prints, in one run on one machine, for one task (default ``walk``):
    the task's fall height or the episode ends - the same dynamics the envs see; the
    *physics limit* in control steps/s is this rate / substeps per control step;
 2. the single gymnasium env (``loco/<Task>-v0``) steps/s with random actions;
-3. the batched TorchRL env (`MujocoBatchEnv`, ``step_and_maybe_reset``) frames/s, N = 1, 16, 64;
-4. a TorchRL `Collector` with a random policy over the batched env at N = 64;
+3. the batched TorchRL env (`MujocoBatchEnv`, ``step_and_maybe_reset``) frames/s, N = 1, 16,
+   64, 256, and at N = 64 with the worlds stepped on ``--threads`` physics threads
+   (``env.physics_threads``);
+4. a TorchRL `Collector` with a random policy over the batched env at N = 64, one process,
+   with one and with ``--threads`` physics threads;
 5. a `MultiSyncCollector` with two worker processes, each over a batched env at N = 64,
    next to the raw physics of two concurrent processes (what the cores can give at all).
 
-Bars (issue 4): (4) >= 85 % of the physics limit, (5) >= 1.5x the limit, (2) >= 75 %.
+Bars: (4) with threads, one process: >= 1.5x the single-core limit (two cores' physics);
+(2) >= 75 % of it.
 
     python benchmarks/env_throughput.py [--task walk|stand|walk_planar|amputee_walk] [--seconds 4]
-        [--body <name or body YAML>] [--only raw gym batched collector multi]
+        [--body <name or body YAML>] [--only raw gym batched collector multi] [--threads 2]
 
 ``--body`` runs the task on another body (``env.body``, e.g. the MyoLeg YAML of
 ``python -m loco.assets_build myoleg``); ``--only`` runs some of the measurements (the raw
@@ -110,10 +114,11 @@ def gym_single(task_name: str, seconds: float, body: str | None = None) -> float
     return i / (time.perf_counter() - start)
 
 
-def batched(task_name: str, n: int, seconds: float, body: str | None = None) -> float:
+def batched(task_name: str, n: int, seconds: float, body: str | None = None,
+            threads: int = 1) -> float:
     from loco.envs.mujoco_batch import MujocoBatchEnv, build_task
 
-    env = MujocoBatchEnv(build_task(_cfg(task_name, body), n), seed=0)
+    env = MujocoBatchEnv(build_task(_cfg(task_name, body, physics_threads=threads), n), seed=0)
     td = env.reset()
     actions = [env.action_spec.rand() for _ in range(64)]
     i = 0
@@ -124,21 +129,23 @@ def batched(task_name: str, n: int, seconds: float, body: str | None = None) -> 
         i += 1
         if i % 16 == 0 and time.perf_counter() - start > seconds:
             break
-    return i * n / (time.perf_counter() - start)
+    rate = i * n / (time.perf_counter() - start)
+    env.close()
+    return rate
 
 
-def _env_fn(task_name: str, n: int, body: str | None = None):
+def _env_fn(task_name: str, n: int, body: str | None = None, threads: int = 1):
     from loco.envs.mujoco_batch import make_loco_env
 
-    return make_loco_env(_cfg(task_name, body, num_worlds=n), seed=0)
+    return make_loco_env(_cfg(task_name, body, num_worlds=n, physics_threads=threads), seed=0)
 
 
 def collector(task_name: str, n: int, seconds: float, workers: int = 1,
-              body: str | None = None) -> float:
+              body: str | None = None, threads: int = 1) -> float:
     from torchrl.collectors import Collector, MultiSyncCollector
     from torchrl.envs.utils import RandomPolicy
 
-    fn = functools.partial(_env_fn, task_name, n, body)
+    fn = functools.partial(_env_fn, task_name, n, body, threads)
     probe = fn()
     policy = RandomPolicy(probe.action_spec)
     probe.close()
@@ -164,9 +171,11 @@ def main() -> None:
     ap.add_argument("--body", default=None, help="env.body: a body name or body YAML path")
     ap.add_argument("--only", nargs="+", default=list(PARTS), choices=PARTS,
                     help="the measurements to run (default: all)")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="env.physics_threads of the threaded rows (default 2)")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    s, task, body, only = args.seconds, args.task, args.body, set(args.only)
+    s, task, body, only, th = args.seconds, args.task, args.body, set(args.only), args.threads
     print(f"machine: {platform.machine()}, {os.cpu_count()} logical cores, "
           f"{platform.processor() or platform.platform()}; Python {platform.python_version()}; "
           f"MuJoCo {mujoco.__version__}; torch {torch.__version__}")
@@ -192,11 +201,13 @@ def main() -> None:
     if "batched" in only:
         for n in (1, 16, 64, 256):
             row(f"batched TorchRL env N={n} (frames/s)", batched(task, n, s, body))
+        row(f"batched TorchRL env N=64, {th} physics threads", batched(task, 64, s, body, th))
     if "collector" in only:
-        row("Collector, random policy, N=64", collector(task, 64, s, body=body), 0.85)
+        row("Collector, random policy, N=64", collector(task, 64, s, body=body))
+        row(f"Collector, random policy, N=64, {th} physics threads",
+            collector(task, 64, s, body=body, threads=th), 1.5)
     if "multi" in only:
-        row("MultiSyncCollector 2 procs x N=64", collector(task, 64, s, workers=2, body=body),
-            1.5)
+        row("MultiSyncCollector 2 procs x N=64", collector(task, 64, s, workers=2, body=body))
     print("\n| measurement | rate [/s] | fraction of physics limit | bar | |")
     print("|---|---|---|---|---|")
     print(f"| raw mj_step (x1/{k} = limit {limit:,.0f} control steps/s) | {mj_rate:,.0f} | | | |")

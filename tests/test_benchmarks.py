@@ -36,3 +36,24 @@ def test_learner_flops_are_counted_from_the_update_itself():
 def test_matmul_peak_is_a_rate():
     lt = _module("learner_throughput")
     assert 0.1 < lt.matmul_peak(seconds=0.3, n=256) < 1e5
+
+
+def test_ppo_end_to_end_runs_each_world_count_and_reads_finished_folders(tmp_path):
+    """The end-to-end benchmark trains the recipe per world count and seed, writes frames/s
+    and the curves, and reads back a finished folder instead of rerunning it."""
+    import pandas as pd
+
+    bench = _module("ppo_imitation_end_to_end")
+    out, runs = tmp_path / "res" / "e2e", tmp_path / "runs"
+    args = ["--frames", "256", "--worlds", "4", "--seeds", "0", "--runs", str(runs),
+            "--out", str(out), "--set", "frames_per_batch=128", "eval_every=128",
+            "checkpoint_every=256", "eval_episodes=1", "algo.minibatch_size=64",
+            "algo.hidden=[16]"]
+    bench.main(args)
+    table = pd.read_csv(out.with_suffix(".csv"))
+    assert table.worlds.tolist() == [4] and (table.frames == 256).all()
+    assert (table.fps_process > 0).all() and (table.fps_train > table.fps_process).all()
+    assert out.with_suffix(".png").is_file() and "| 4 | 1 |" in out.with_suffix(".md").read_text()
+    stamp = (runs / "n4_s0" / "metrics.csv").stat().st_mtime_ns
+    bench.main(args)  # the finished folders are read back, not trained again
+    assert (runs / "n4_s0" / "metrics.csv").stat().st_mtime_ns == stamp

@@ -143,6 +143,9 @@ class TaskConfig:
     """random-excitation control steps those statistics are taken over."""
     num_worlds: int = 1
     """worlds stepped per env (batch [N]): N frames per env step."""
+    physics_threads: int = 1
+    """threads stepping the worlds (mj_step releases the GIL: 2 uses two cores in one
+    process); 1 with a per-world assist (assist.draw / fade_s)."""
     control_dt: float = 0.01
     """s per action (physics substeps = control_dt / the model's timestep)."""
     max_episode_steps: int = 1000

@@ -43,9 +43,15 @@ class MujocoBatchEnv(EnvBase):
         super().__init__(batch_size=torch.Size([n]), device="cpu")
         self.task = task
         drop_groups(task, task.cfg["obs_exclude"])
+        threads = int(task.cfg["physics_threads"])
+        per_world = task.assist is not None and task.assist.per_world  # draw, fade_s
+        if threads > 1 and per_world:
+            raise ValueError(f"env.physics_threads={threads} cannot step a per-world assist "
+                             "(env.assist.draw / fade_s edit the shared model per world): "
+                             "set env.physics_threads=1")
         self.sim = BatchSim(task.model, n, task.control_dt, task.fields,
-                            max_qvel=float(task.cfg["max_qvel"]))
-        if task.assist is not None and task.assist.per_world:  # per-world springs (draw, fade_s)
+                            max_qvel=float(task.cfg["max_qvel"]), threads=threads)
+        if per_world:
             self.sim.before_world = task.assist.apply_world
         self.n_worlds = n
         self.reward_term_names = list(task.reward.names)
@@ -99,6 +105,10 @@ class MujocoBatchEnv(EnvBase):
     def unstable_count(self) -> int:
         """Worlds whose episode ended on a physics instability since construction."""
         return self.sim.unstable_count
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        self.sim.close()
+        super().close(raise_if_closed=raise_if_closed)
 
     # ---- EnvBase hooks -------------------------------------------------------------------
     def _set_seed(self, seed: int | None) -> None:

@@ -6,6 +6,11 @@ state every task needs (``qpos``, ``qvel``, ``act``, actuator force/length/veloc
 ``sensordata``, and optionally ``xpos``/``site_xpos``) into preallocated ``[N, ...]`` numpy
 buffers, so observations and reward terms are computed vectorised over the worlds.
 
+With ``threads`` > 1 the worlds are stepped in that many contiguous chunks at once, one per
+thread: ``mj_step`` releases the GIL, so the chunks' physics runs on as many cores (the
+gather's small copies still take the GIL). Each world's result is the same as when stepped
+alone; the hook that edits the shared model per world (`before_world`) needs one thread.
+
 Physics instabilities are detected per world without crashing: a non-finite value in the
 gathered state, or a MuJoCo warning counter (``data.warning[*].number``: bad qacc, contact
 or constraint buffer full, ...) that grew during the step. Such a world is flagged in
@@ -16,6 +21,7 @@ leaves the simulator.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
@@ -38,6 +44,7 @@ class BatchSim:
         fields: Sequence[str] = ("qpos", "qvel", "act", "actuator_force", "actuator_length",
                                  "actuator_velocity", "sensordata"),
         max_qvel: float = 200.0,
+        threads: int = 1,
     ) -> None:
         if n < 1:
             raise ValueError(f"number of worlds must be >= 1, got {n}")
@@ -86,26 +93,55 @@ class BatchSim:
         # called with a world's index just before it steps (per-world model parameters on
         # the shared model, e.g. `loco.envs.assist.Assist.apply_world`); None: no call
         self.before_world: Callable[[int], None] | None = None
+        if threads < 1:
+            raise ValueError(f"physics threads must be >= 1, got {threads}")
+        self.threads = min(int(threads), self.n)
+        bounds = np.linspace(0, self.n, self.threads + 1).round().astype(int)
+        self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        self._pool: ThreadPoolExecutor | None = None  # made at the first threaded step
 
     # ---- stepping ------------------------------------------------------------------------
     def step(self, ctrl: np.ndarray) -> np.ndarray:
         """Apply ``ctrl`` [N, nu] (clipped to the ctrl range), step, gather; return `unstable`."""
         ctrl = np.clip(ctrl, self.ctrl_low, self.ctrl_high)
+        if self.threads == 1:
+            self._step_range(ctrl, 0, self.n)
+        else:
+            if self.before_world is not None:
+                raise RuntimeError("a per-world model hook (before_world) edits the shared "
+                                   "model: step with threads=1")
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(self.threads - 1, "loco-physics")
+            futures = [self._pool.submit(self._step_range, ctrl, a, b)
+                       for a, b in self._chunks[1:]]
+            self._step_range(ctrl, *self._chunks[0])
+            for f in futures:
+                f.result()
+        self._check()
+        return self.unstable
+
+    def _step_range(self, ctrl: np.ndarray, lo: int, hi: int) -> None:
+        """Step and gather worlds lo..hi-1 (one thread's chunk)."""
         model, k, step, copyto = self.model, self.substeps, mujoco.mj_step, np.copyto
         warn, warn_src, ctrls, pairs = self._warn, self._warn_src, self._ctrl, self._pairs
-        get_state, spec, rows = mujoco.mj_getState, self._spec, self._rows
+        get_state, spec, rows, datas = mujoco.mj_getState, self._spec, self._rows, self.datas
         before = self.before_world
-        for i, d in enumerate(self.datas):
+        for i in range(lo, hi):
             if before is not None:
                 before(i)
+            d = datas[i]
             copyto(ctrls[i], ctrl[i])
             step(model, d, k)
             get_state(model, d, rows[i], spec)
             for dst, src in pairs[i]:
                 copyto(dst, src)
             copyto(warn[i], warn_src[i])
-        self._check()
-        return self.unstable
+
+    def close(self) -> None:
+        """Stop the physics threads (a later threaded step starts them again)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
 
     def _check(self) -> None:
         bad = self._warn.sum(1) > self._warn_before.sum(1)

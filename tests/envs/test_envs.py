@@ -1145,6 +1145,35 @@ def test_batch_sim_flags_nan_state_and_warning_counters_and_clips_controls():
         BatchSim(body.model, 1, control_dt=0.0125)
 
 
+def test_threaded_physics_steps_every_world_as_one_thread_does():
+    """env.physics_threads=2 steps the worlds in two chunks at once: the same observations,
+    rewards, resets and instability flags as one thread, bit for bit; a per-world assist,
+    which edits the shared model per world, is refused naming the key."""
+    one = make_loco_env(env_cfg("walk", 5), seed=3)
+    two = make_loco_env(env_cfg("walk", 5, physics_threads=2), seed=3)
+    assert two.sim._chunks == [(0, 2), (2, 5)]
+    a, b = one.reset(), two.reset()
+    gen = torch.Generator().manual_seed(0)
+    done_seen = 0
+    for t in range(120):
+        act = torch.rand(5, one.action_spec.shape[-1], generator=gen)
+        if t == 60:  # an exploding world in the second chunk
+            for env in (one, two):
+                env.sim.datas[4].qvel[:] = np.inf
+        a.set("action", act)
+        b.set("action", act.clone())
+        (sa, a), (sb, b) = one.step_and_maybe_reset(a), two.step_and_maybe_reset(b)
+        for key in ("observation", "reward", "done", ("info", "unstable")):
+            assert torch.equal(sa["next", key], sb["next", key]), (t, key)
+        done_seen += int(sa["next", "done"].sum())
+    assert done_seen > 1 and one.unstable_count == two.unstable_count == 1
+    two.close()
+    assert two.sim._pool is None
+    assist = {"scale": 0.5, "stiffness": {"pelvis_list": 2000.0}, "draw": [0.0, 1.0]}
+    with pytest.raises(ValueError, match="env.physics_threads=2 .* set env.physics_threads=1"):
+        make_loco_env(env_cfg("walk", 2, assist=assist, physics_threads=2), seed=0)
+
+
 def test_reference_init_phase_draws_the_start_phase_from_its_window():
     """reference_init_phase picks where a start's gait clock begins: a number fixes it, a
     window [lo, hi] draws from it and wraps past 1 (heel strike); a window longer than the
