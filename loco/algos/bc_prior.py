@@ -27,8 +27,6 @@ from torch import nn
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from loco.algos.common import adam
-
 MOTOR_TRN_JOINT = 0  # mjTRN_JOINT
 
 
@@ -101,7 +99,7 @@ def pretrain(cfg: DictConfig, env: EnvBase, actor: nn.Module) -> dict[str, float
     idx = torch.as_tensor(motor_joints(getattr(env, "base_env", env).task)[0])
     data, target = collect(env, actor, int(bc.frames), float(bc.kp), float(bc.kd))
     params = [p for p in actor.parameters() if p.requires_grad]
-    opt = adam(params, float(bc.lr))
+    opt = torch.optim.Adam(params, lr=float(bc.lr))
     batch = int(bc.minibatch)
 
     def mse(rows: torch.Tensor | slice) -> torch.Tensor:

@@ -32,17 +32,6 @@ def target_entropy(value: float | str, spec: TensorSpec) -> float | str:
     return float(-low.numel() + torch.log((high - low) / 2).sum())
 
 
-def adam(params: Iterable[torch.Tensor], lr: float) -> torch.optim.Adam:
-    """Adam with PyTorch's fused step (one kernel over all tensors: 4.1 -> 1.3 ms per step
-    for a 2x256 SAC's actor and twin critics on one CPU thread); the for-each step where
-    fusion is not supported on a parameter's device."""
-    params = list(params)
-    try:
-        return torch.optim.Adam(params, lr, fused=True)
-    except RuntimeError:
-        return torch.optim.Adam(params, lr, foreach=True)
-
-
 def loss_terms(loss_td: TensorDictBase) -> TensorDictBase:
     """The entries that are minimised (TorchRL's `loss_*` convention)."""
     return loss_td.select(*[k for k in loss_td.keys() if k.startswith("loss_")])

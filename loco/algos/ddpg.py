@@ -13,7 +13,7 @@ from torch import nn
 from torchrl.modules import AdditiveGaussianModule, OrnsteinUhlenbeckProcessModule
 from torchrl.objectives import DDPGLoss, LossModule, SoftUpdate, TD3Loss, ValueEstimators
 
-from loco.algos.common import action_spec, adam, mean_scalars, obs_dim, optimiser_step
+from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
 from loco.buffers import make_buffer
 from loco.loop.run import Run
 from loco.models.heads import deterministic_actor, q_critic
@@ -130,8 +130,8 @@ def critic_loss(loss: LossModule, batch) -> TensorDict:
 def make_optimisers(cfg: DictConfig, loss: LossModule) -> dict[str, torch.optim.Optimizer]:
     a = cfg.algo
     return {
-        "actor": adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": adam(critic_params(loss), a.lr_critic),
+        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": torch.optim.Adam(critic_params(loss), a.lr_critic),
     }
 
 

@@ -12,7 +12,6 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from loco.algos.common import (
     action_spec,
-    adam,
     mean_scalars,
     obs_dim,
     optimiser_step,
@@ -55,11 +54,11 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> SACLoss:
 def make_optimisers(cfg: DictConfig, loss: SACLoss) -> dict[str, torch.optim.Optimizer]:
     a = cfg.algo
     return {
-        "actor": adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": adam(
+        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": torch.optim.Adam(
             loss.qvalue_network_params.flatten_keys().values(), a.lr_critic
         ),
-        "alpha": adam([loss.log_alpha], a.lr_alpha),
+        "alpha": torch.optim.Adam([loss.log_alpha], a.lr_alpha),
     }
 
 

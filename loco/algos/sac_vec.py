@@ -10,13 +10,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import torch
 from omegaconf import DictConfig
 from torch import nn
 from torchrl.objectives import SoftUpdate
 
 from loco.algos.common import (
     action_spec,
-    adam,
     mean_scalars,
     obs_dim,
     optimiser_step,
@@ -174,10 +174,10 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
     a = cfg.algo
     target = SoftUpdate(loss, tau=float(a.tau))
     optims = {
-        "actor": adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": adam(loss.qvalue_network_params.flatten_keys().values(),
+        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": torch.optim.Adam(loss.qvalue_network_params.flatten_keys().values(),
                                    a.lr_critic),
-        "alpha": adam([loss.log_alpha], a.lr_alpha),
+        "alpha": torch.optim.Adam([loss.log_alpha], a.lr_alpha),
     }
     buffer = make_buffer(cfg.buffer, run.device)
     segmented = hasattr(buffer, "segmenter")

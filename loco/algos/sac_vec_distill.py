@@ -16,7 +16,6 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from loco.algos import sac_vec
-from loco.algos.common import adam
 from loco.buffers import make_buffer
 from loco.envs import make_env
 from loco.loop.checkpoint import buffer_folder, compact_dumps, load_file
@@ -64,7 +63,7 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss, student_obs_dim: 
     loss = DistillationLoss(student, teacher, field_dim, float(a.noise_std))
     params = [p for p in student.actor_network_params.values(True, True)] + \
              [p for p in student.qvalue_network_params.values(True, True)]
-    opt = adam(params, float(a.distill_lr))
+    opt = torch.optim.Adam(params, float(a.distill_lr))
     log = CsvTable(run.dir / "distill.csv")
     for update in range(int(a.distill_updates)):
         batch = buffer.sample()

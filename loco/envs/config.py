@@ -260,9 +260,12 @@ class AmputeeWalkConfig(StartConfig, TaskConfig):
     task: str = "amputee_walk"
     body: str = "transfemoral_amputee"
     max_qvel: float = 500.0
-    num_worlds: int = 16
-    """worlds stepped per env (not in paper 002): 16 collect ~3,300 frames/s against ~700 for
-    one on 2 cores under `+algo=ppo_imitation`, updates included; GAE runs per world."""
+    num_worlds: int = 64
+    """worlds stepped per env (not in paper 002): 64 on 2 physics threads train
+    `+algo=ppo_imitation` 5.9x faster than one world on 2 cores, updates and evaluations
+    included; GAE runs along each world's own time axis."""
+    physics_threads: int = 2
+    """threads stepping the worlds (mj_step releases the GIL; 1 with a per-world assist)."""
 
 
 SCHEMAS: dict[str, type] = {"stand": StandConfig, "walk": WalkConfig,

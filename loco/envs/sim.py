@@ -20,6 +20,7 @@ leaves the simulator.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 
@@ -99,6 +100,7 @@ class BatchSim:
         bounds = np.linspace(0, self.n, self.threads + 1).round().astype(int)
         self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
         self._pool: ThreadPoolExecutor | None = None  # made at the first threaded step
+        self._pool_pid = os.getpid()  # a forked child's copy has no threads: it makes its own
 
     # ---- stepping ------------------------------------------------------------------------
     def step(self, ctrl: np.ndarray) -> np.ndarray:
@@ -110,13 +112,16 @@ class BatchSim:
             if self.before_world is not None:
                 raise RuntimeError("a per-world model hook (before_world) edits the shared "
                                    "model: step with threads=1")
-            if self._pool is None:
+            if self._pool is None or self._pool_pid != os.getpid():  # none yet, or forked
                 self._pool = ThreadPoolExecutor(self.threads - 1, "loco-physics")
+                self._pool_pid = os.getpid()
             futures = [self._pool.submit(self._step_range, ctrl, a, b)
                        for a, b in self._chunks[1:]]
-            self._step_range(ctrl, *self._chunks[0])
-            for f in futures:
-                f.result()
+            try:
+                self._step_range(ctrl, *self._chunks[0])
+            finally:  # every chunk has finished before the gathered state is read
+                for f in futures:
+                    f.result()
         self._check()
         return self.unstable
 

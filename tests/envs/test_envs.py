@@ -1167,6 +1167,15 @@ def test_threaded_physics_steps_every_world_as_one_thread_does():
             assert torch.equal(sa["next", key], sb["next", key]), (t, key)
         done_seen += int(sa["next", "done"].sum())
     assert done_seen > 1 and one.unstable_count == two.unstable_count == 1
+    import multiprocessing as mp
+
+    child = mp.get_context("fork").Process(target=two.sim.step,
+                                           args=(np.zeros((5, two.task.model.nu)),))
+    child.start()  # a forked copy has no physics threads: it starts its own, no hang
+    child.join(60)
+    if child.is_alive():
+        child.kill()
+    assert child.exitcode == 0
     two.close()
     assert two.sim._pool is None
     assist = {"scale": 0.5, "stiffness": {"pelvis_list": 2000.0}, "draw": [0.0, 1.0]}
