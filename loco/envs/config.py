@@ -262,7 +262,7 @@ class AmputeeWalkConfig(StartConfig, TaskConfig):
     max_qvel: float = 500.0
     num_worlds: int = 64
     """worlds stepped per env (not in paper 002): 64 on 2 physics threads train
-    `+algo=ppo_imitation` 5.9x faster than one world on 2 cores, updates and evaluations
+    `+algo=ppo_imitation` 5.8x faster than one world on 2 cores, updates and evaluations
     included; GAE runs along each world's own time axis."""
     physics_threads: int = 2
     """threads stepping the worlds (mj_step releases the GIL; 1 with a per-world assist)."""
