@@ -357,8 +357,7 @@ def write(rows: list[dict], seconds: float, args, peaks: dict[int, float]) -> No
     import mujoco
     import torchrl
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))  # a sibling product benchmark
-    from physics_throughput import cpu_name
+    from loco.machine import cpu_name
 
     lines = [
         "# Learner throughput (`python benchmarks/learner_throughput.py"

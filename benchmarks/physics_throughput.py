@@ -18,6 +18,8 @@ from pathlib import Path
 
 import mujoco
 
+from loco.machine import cpu_name
+
 REPO = Path(__file__).resolve().parents[1]
 SCENES = [
     "gait14dof22musc.xml",
@@ -56,16 +58,6 @@ def measure(path: Path, seconds: float) -> dict:
     return {"scene": path.name, "nv": m.nv, "nu": m.nu, "dt": m.opt.timestep,
             "steps_per_s": steps / wall, "sim_s_per_wall_s": steps * m.opt.timestep / wall,
             "resets": resets}
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "cpu n/a"
 
 
 def main() -> None:

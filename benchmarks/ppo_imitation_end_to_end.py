@@ -27,6 +27,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from loco.machine import cpu_name
+
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "ppo_imitation_end_to_end"
 
@@ -75,10 +77,12 @@ def plot(curves: pd.DataFrame, runs: dict[tuple[int, int], Path], path: Path) ->
 
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
     colours = {n: f"C{i}" for i, n in enumerate(sorted(curves["worlds"].unique()))}
+    labelled = set()
     for (n, seed), d in sorted(runs.items()):
         c = curves[(curves.worlds == n) & (curves.seed == seed)]
         ax[0].plot(c.frames, c.eval_return, color=colours[n], alpha=0.8,
-                   label=f"N={n}" if seed == min(s for k, s in runs if k == n) else None)
+                   label=None if n in labelled else f"N={n}")
+        labelled.add(n)
         m = pd.read_csv(d / "metrics.csv")
         ax[1].plot(m.frames, m.episode_return.rolling(5, min_periods=1).mean(),
                    color=colours[n], alpha=0.8)
@@ -120,7 +124,7 @@ def main(argv: list[str] | None = None) -> None:
     lines = [
         "# `+algo=ppo_imitation` end to end: N batched worlds against one",
         "",
-        f"- machine: {platform.machine()}, {os.cpu_count()} logical cores; "
+        f"- machine: {platform.machine()} ({cpu_name()}), {os.cpu_count()} logical cores; "
         f"{args.frames:,} frames per run, default evaluations and checkpoints",
         "- command: `python benchmarks/ppo_imitation_end_to_end.py "
         + " ".join(argv if argv is not None else sys.argv[1:]) + "`",
