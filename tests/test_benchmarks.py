@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import sys
 
+import pytest
 import torch
 from conftest import ROOT
 
@@ -57,3 +58,23 @@ def test_ppo_end_to_end_runs_each_world_count_and_reads_finished_folders(tmp_pat
     stamp = (runs / "n4_s0" / "metrics.csv").stat().st_mtime_ns
     bench.main(args)  # the finished folders are read back, not trained again
     assert (runs / "n4_s0" / "metrics.csv").stat().st_mtime_ns == stamp
+
+
+def test_peer_sb3_names_the_install_when_sb3_is_missing(tmp_path):
+    if importlib.util.find_spec("stable_baselines3") is not None:
+        pytest.skip("stable_baselines3 is installed in this environment")
+    bench = _module("peer_sb3")
+    with pytest.raises(SystemExit, match="pip install --no-deps --target DIR stable-baselines3"):
+        bench.main(["--sb3-path", str(tmp_path), "--runs", str(tmp_path / "runs")])
+    assert not (tmp_path / "runs").exists()
+
+
+def test_peer_sb3_table_is_the_rounds_medians(tmp_path):
+    bench = _module("peer_sb3")
+    rows = [{"seed": s, "frames": 100, "loco_frames_per_batch": 200, "loco_steps_s": lo,
+             "sb3_steps_s": sb, "loco_eval_return": 300.0 + s, "sb3_eval_return": 250.0,
+             "sb3_version": "x", "ratio": lo / sb}
+            for s, (lo, sb) in enumerate([(30.0, 20.0), (10.0, 20.0), (22.0, 20.0)])]
+    text = bench.write(rows, tmp_path / "peer", ["--frames", "100"])
+    assert "| 200 | 3 | 22.0 | 20.0 | 1.10x | 301 | 250 |" in text
+    assert (tmp_path / "peer.csv").is_file() and (tmp_path / "peer.md").read_text() == text

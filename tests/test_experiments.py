@@ -83,7 +83,7 @@ def test_the_planar_experiment_is_the_first_stages_of_the_3d_one():
 
 
 @pytest.mark.parametrize("name", ["walk3d_from_rest", "amputee_rsi", "stand_paper004",
-                                  "exosuit_surrogate"])
+                                  "exosuit_surrogate", "amputee_walk_from_rest"])
 def test_every_stage_env_builds_and_steps(name):
     """What each stage trains in and evaluates in builds (bodies, scenes, assists,
     curricula) and steps."""
@@ -113,15 +113,21 @@ def test_the_exosuit_experiment_is_the_aip_recipe_over_three_seeds():
     assert str(hc.hydra.sweeper.params.seed) == "0,1,2"
 
 
-def test_the_3d_walker_experiment_runs_through_all_its_stages(tmp_path, monkeypatch):
-    """`+experiment=walk3d_from_rest` with every stage cut to 100 frames (tiny networks,
-    short evaluations) runs end to end in one call: planar stages, the hand-over to the 3D
-    body under the assist, the new imitation_speed head, the start curricula."""
+@pytest.mark.parametrize(("name", "body"), [
+    ("walk3d_from_rest", "gait14dof22musc_et"),
+    pytest.param("amputee_walk_from_rest", "transfemoral_amputee_et", marks=pytest.mark.slow),
+])
+def test_the_walker_experiments_run_through_all_their_stages(name, body, tmp_path,
+                                                              monkeypatch):
+    """Each walker experiment with every stage cut to 100 frames (tiny networks, short
+    evaluations) runs end to end in one call: for the 3D walker the planar stages and the
+    hand-over to the 3D body under the assist; for both the assist lowered, the new
+    imitation_speed head and the start curricula."""
     from conftest import train_in_process
 
     import loco.loop.run as run_module
 
-    cfg = make_cfg("+experiment=walk3d_from_rest", "progress=false", "frames_per_batch=100",
+    cfg = make_cfg(f"+experiment={name}", "progress=false", "frames_per_batch=100",
                    "env.num_worlds=2", "eval_every=0", "checkpoint_every=0",
                    "algo.actor.hidden=16", "algo.critic.hidden=16", "buffer.batch_size=4",
                    "algo.utd_ratio=0.02", "collector.init_random_frames=100")
@@ -135,5 +141,6 @@ def test_the_3d_walker_experiment_runs_through_all_its_stages(tmp_path, monkeypa
     rows = pd.read_csv(tmp_path / "stages.csv")
     assert rows.stage.tolist() == [st.name for st in cfg.stages]
     last = torch.load(tmp_path / "checkpoints" / "stage_11_from_rest.pt", weights_only=True)
-    assert last["stage_config"]["env"]["body"] == "gait14dof22musc_et"
+    assert last["stage_config"]["env"]["body"] == body
     assert last["stage_config"]["env"]["reference_init_blend_adapt"]["judge_at"] == [0.0, 0.25]
+    assert last["stage_config"]["env"]["assist"]["scale"] == 0.0

@@ -1,6 +1,6 @@
 """Regenerate every file in ``assets/models/``: ``python -m loco.assets_build``.
 
-Writes, for each body (3D, planar, transfemoral amputee, and the 3D and planar bodies with
+Writes, for each body (3D, planar, transfemoral amputee, and each of them with
 elastic-tendon-fitted muscles, ``*_et``) and terrain (flat, uneven), one
 self-contained MJCF scene; the uneven heightfield; the OpenSim reference moment arms the
 tests compare against (``reference/osim_moment_arms.json``); and ``VALIDATION.md``.
@@ -41,6 +41,7 @@ def bodies(strength: float | None) -> list[tuple[Variant, str]]:
         # rigid-tendon muscles fitted to OpenSim's elastic-tendon force-length curves
         (Variant("gait14dof22musc_et", tendon="elastic"), OSIM_3D),
         (Variant("gait14dof22musc_planar_et", planar=True, tendon="elastic"), OSIM_PLANAR),
+        (Variant("transfemoral_amputee_et", amputee=True, tendon="elastic"), OSIM_3D),
     ]
     if strength is not None:
         out.append((Variant("transfemoral_amputee_strong", amputee=True, strength=strength),

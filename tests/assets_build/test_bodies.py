@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[2]
 MODELS = REPO / "assets/models"
 OSIM_DIR = REPO.parent / "shared/reference/osim"
 BODIES = ["gait14dof22musc", "gait14dof22musc_planar", "transfemoral_amputee",
-          "gait14dof22musc_et", "gait14dof22musc_planar_et"]
+          "gait14dof22musc_et", "gait14dof22musc_planar_et", "transfemoral_amputee_et"]
 SCENES = [f"{b}{s}.xml" for b in BODIES for s in ("", "_uneven")]
 # From gait14dof22musc_20170320.osim: sum of body masses; joint-centre distances at the
 # default pose (hip offset, femur length incl. the knee spline at 0, tibia, lumbar offset).
