@@ -38,7 +38,10 @@ INTENTIONAL = {
     | {k: set(TORSION) - {"env.foot_contact"} for k in (9, 10)}
     | {11: set(TORSION)},
     "stand_paper004": {0: {"resume", "checkpoint.buffer",  # the default was false then
-                           "algo.stages"}},  # the committed run went on to a worse refine4
+                           "algo.stages",  # the committed run went on to a worse refine4
+                           # LayerNorm in the critics: the chain had none; one of two
+                           # runs without it diverged (experiments/README.md)
+                           "algo.critic_layer_norm"}},
     "amputee_rsi": {0: {"resume", "checkpoint.buffer",  # (PPO keeps no replay buffer)
                         # keys added to the code since, at the values the run had:
                         "buffer.gamma", "buffer.n_steps"}},

@@ -2,12 +2,16 @@
 # Paper 004's agent standing (ddpg_coord on Stand, the 22-muscle 3D body, paper 004's
 # normalised score as reward): the schedule of conf/algo/ddpg_coord_td3.yaml (TD3's twin
 # critics and 5-step targets, not in paper 004; longer stages than the paper's; a second
-# refinement at gamma 0.995).
+# refinement at gamma 0.995) with LayerNorm in the critics (not in paper 004: without it one
+# of two seed-0 runs' critic diverged in expand and stood 1.00 s at the end).
 # python -m loco.train +experiment=stand_paper004   (1.34M frames; ~2.5 h alone on one core)
-# Committed figure: 4.21 s mean over the 35 milestone episodes of refine3 (seed 0; 4.00 s
-# over 200 fresh episodes); seeds 1 and 2 stood 2.85 and 2.78 s.
+# Committed figure: from scratch (seed 0) 4.98 s mean over the 35 milestone episodes of
+# refine3, 4.96 s over 200 fresh episodes; without the LayerNorm (the chain of runs behind
+# the registered agent) 4.21 s and 4.00 s, its seeds 1 and 2 2.85 and 2.78 s.
 defaults:
   - /algo: ddpg_coord_td3
   - _self_
 
 seed: 0
+algo:
+  critic_layer_norm: true

@@ -223,6 +223,33 @@ def test_init_excitation_from_file_is_checked_against_the_body(tmp_path):
         ddpg_coord.initial_excitation(str(tmp_path / "none.json"), env)
 
 
+def test_init_excitation_covers_motors_in_the_action_order():
+    """A body with motors (the amputee's prosthetic knee and ankle) takes one value per
+    action, muscles then motors, and the actor starts at them (a motor at 0: no torque)."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from loco.envs.gym_task import load_env_config
+    from loco.envs.mujoco_batch import make_loco_env
+    from loco.models.action_prior import start_gaussian_at
+    from loco.models.heads import tanh_normal_actor
+
+    env = make_loco_env({**load_env_config("walk"), "body": "transfemoral_amputee_et",
+                         "parts": {"foot_l": "pros_foot_l"}}, seed=0)
+    body = env.task.body
+    values = [0.05] * len(body.muscles) + [0.0] * len(body.motors)
+    got = ddpg_coord.initial_excitation(values, env)
+    assert got.shape == (17,) == env.action_spec.shape[-1:]
+    with pytest.raises(ValueError, match="17 actuators.*knee"):
+        ddpg_coord.initial_excitation([0.05] * len(body.muscles), env)
+    spec = env.action_spec_unbatched
+    actor = tanh_normal_actor(env.observation_spec["observation"].shape[-1], spec, [16])
+    start_gaussian_at(actor, got, spec.space.low, spec.space.high)
+    td = env.reset()
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        act = actor(td)["action"]
+    assert (act[:, :15] - 0.05).abs().max() < 0.03 and act[:, 15:].abs().max() < 0.05
+
+
 def test_critic_warmup_update_leaves_the_actor_bitwise_and_trains_the_critic():
     from tensordict.nn import TensorDictModule
 

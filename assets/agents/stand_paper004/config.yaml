@@ -67,7 +67,7 @@ stages: []
 checkpoint:
   buffer: stop
   snapshots: false
-progress: true
+progress: false
 algo:
   name: ddpg_coord
   recipe: loco.algos.ddpg_coord
@@ -95,6 +95,7 @@ algo:
   critic_hidden:
   - 256
   - 256
+  critic_layer_norm: true
   milestone_episodes: 35
   critic_warmup_frames: 0
   init_excitation: null
