@@ -62,7 +62,7 @@ eval_every: 20000
 eval_episodes: 5
 eval_env: {}
 checkpoint_every: 20000
-resume: /tmp/stand_runs/B
+resume: null
 stages: []
 checkpoint:
   buffer: stop
