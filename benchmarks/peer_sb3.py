@@ -69,7 +69,7 @@ def loco_cmd(run_dir: Path, frames: int, seed: int, fpb: int, extra: list[str]) 
     return [sys.executable, "-m", "loco.train", "+algo=sac", "env=gym", f"env.id={ENV_ID}",
             f"total_frames={frames}", f"frames_per_batch={fpb}", f"seed={seed}",
             f"collector.init_random_frames={RANDOM_FRAMES}", "eval_every=0",
-            "checkpoint_every=0", "num_threads=1", "progress=false", "logger=csv",
+            "checkpoint_every=0", "num_threads=1", "progress=false",
             f"hydra.run.dir={run_dir}", *extra]
 
 
@@ -101,10 +101,11 @@ def round_(base: Path, frames: int, seed: int, fpb: int, sb3_path: Path | None,
     run_dir, sb3_out = base / f"loco_fpb{fpb}_s{seed}", base / f"sb3_s{seed}_fpb{fpb}.json"
     sb3 = [sys.executable, __file__, "--sb3-worker", "--frames", str(frames), "--seeds",
            str(seed), "--worker-out", str(sb3_out)]
+    learners = [(loco_cmd(run_dir, frames, seed, fpb, extra), None), (sb3, sb3_path)]
+    if seed % 2:  # rounds alternate which learner is started first
+        learners.reverse()
     procs = [subprocess.Popen(cmd, cwd=ROOT, env=_env(path), stdout=subprocess.DEVNULL,
-                              stderr=subprocess.PIPE)
-             for cmd, path in [(loco_cmd(run_dir, frames, seed, fpb, extra), None),
-                               (sb3, sb3_path)][:: 1 if seed % 2 == 0 else -1]]
+                              stderr=subprocess.PIPE) for cmd, path in learners]
     for p in procs:
         _, err = p.communicate()
         if p.returncode:

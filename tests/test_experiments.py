@@ -86,7 +86,11 @@ def test_the_planar_experiment_is_the_first_stages_of_the_3d_one():
 
 
 @pytest.mark.parametrize("name", ["walk3d_from_rest", "amputee_rsi", "stand_paper004",
-                                  "exosuit_surrogate", "amputee_walk_from_rest"])
+                                  "exosuit_surrogate",
+                                  # its 24 envs: with the long checks (the run through
+                                  # all its stages builds them too)
+                                  pytest.param("amputee_walk_from_rest",
+                                               marks=pytest.mark.slow)])
 def test_every_stage_env_builds_and_steps(name):
     """What each stage trains in and evaluates in builds (bodies, scenes, assists,
     curricula) and steps."""

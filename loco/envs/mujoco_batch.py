@@ -75,7 +75,7 @@ class MujocoBatchEnv(EnvBase):
             episode_reward_terms=Unbounded((n, len(self.reward_term_names)), dtype=f32),
             shape=(n,),
         )
-        order = task.action_actuators if task.action_actuators is not None else slice(None)
+        order = task.action_ids()
         low = torch.as_tensor(self.sim.ctrl_low[order], dtype=f32).expand(n, -1)
         high = torch.as_tensor(self.sim.ctrl_high[order], dtype=f32).expand(n, -1)
         self.action_spec = Bounded(low=low.clone(), high=high.clone(), shape=(n, len(low[0])),

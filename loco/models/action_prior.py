@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
 import torch
 from tensordict.nn import NormalParamExtractor
 from torch import nn
@@ -17,17 +16,15 @@ from loco.models.heads import BoundedNormalParams
 
 
 def initial_excitation(spec, env) -> torch.Tensor:
-    """``algo.init_excitation``: a list of values in the env's action order (muscle
-    excitations in [0, 1], then any motor's control in [-1, 1]), or the path of a JSON file
+    """``algo.init_excitation``: a list of values in the env's action order (each in its
+    actuator's control range: a muscle's [0, 1], a motor's [-1, 1]), or the path of a JSON file
     ``{"muscles": [...], "excitation": [...]}`` (experiments/scripts/stand_open_loop.py writes
     one) whose actuator names must match the action's."""
     task = getattr(getattr(env, "base_env", env), "task", None)
     if task is None:
         raise ValueError("algo.init_excitation needs a loco musculoskeletal env (its body "
                          "names the actuators); this env has no task body")
-    order = task.action_actuators
-    ids = range(task.model.nu) if order is None else np.asarray(order).tolist()
-    names = [task.model.actuator(int(a)).name for a in ids]  # the action's order
+    names = [task.model.actuator(int(a)).name for a in task.action_ids()]
     if isinstance(spec, str):
         path = Path(spec)
         if not path.is_file():

@@ -96,6 +96,12 @@ class Task:
         walk tasks measure it, for ``env.assist.adapt.target_m``)."""
         return None
 
+    def action_ids(self) -> np.ndarray:
+        """The actuator index of each action slot (``action_actuators``, else the identity)."""
+        if self.action_actuators is None:
+            return np.arange(self.model.nu)
+        return np.asarray(self.action_actuators, int)
+
     def to_ctrl(self, action: np.ndarray) -> np.ndarray:
         """The actuator controls [N, nu] of an action batch: slot k drives actuator
         ``action_actuators[k]`` (None: the model's actuator order)."""
