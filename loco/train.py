@@ -12,7 +12,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from loco.errors import RunStopped
+from loco.errors import RunStopped, StopRequested
 from loco.loop.config import available_algos, prepare_config, register_resolvers
 from loco.paths import conf_dir
 
@@ -105,8 +105,6 @@ def main() -> None:
     if problem:
         print(f"loco.train: {problem}", file=sys.stderr)
         raise SystemExit(2)
-    from loco.loop.run import StopRequested
-
     try:
         _main()
     except StopRequested:  # SIGTERM: the run saved and said how to resume; no traceback

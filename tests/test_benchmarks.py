@@ -39,6 +39,7 @@ def test_matmul_peak_is_a_rate():
     assert 0.1 < lt.matmul_peak(seconds=0.3, n=256) < 1e5
 
 
+@pytest.mark.slow  # two trainings (~12 s)
 def test_ppo_end_to_end_runs_each_world_count_and_reads_finished_folders(tmp_path):
     """The end-to-end benchmark trains the recipe per world count and seed, writes frames/s
     and the curves, and reads back a finished folder instead of rerunning it."""

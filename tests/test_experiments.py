@@ -151,3 +151,50 @@ def test_the_walker_experiments_run_through_all_their_stages(name, body, tmp_pat
     assert last["stage_config"]["env"]["body"] == body
     assert last["stage_config"]["env"]["reference_init_blend_adapt"]["judge_at"] == [0.0, 0.25]
     assert last["stage_config"]["env"]["assist"]["scale"] == 0.0
+
+
+ABLATION = {  # each arm against the agent's own config (assets/agents/walk3d_from_rest)
+    "walk3d_finetune": {"algo.pretrained": "the agent's modules", "total_frames": "the budget",
+                        "algo.critic_warmup_frames": "critic-only updates first (new heads)",
+                        "env.physics_threads": "a key added to the code since (default 1)"},
+}
+ABLATION["walk3d_imu"] = ABLATION["walk3d_finetune"] | {
+    f"env.reward.terms.imu_{a}": "the Eq. 10 term" for a in ("roll", "pitch", "yaw")}
+
+
+def test_the_imu_ablation_arms_are_the_walkers_last_stage_from_the_agent():
+    """Both arms train the registered walker on in the setting it ended in: its config
+    (its last stage's, the figure's evaluation) but for the listed keys."""
+    agent = flatten(OmegaConf.load(ROOT / "assets" / "agents" / "walk3d_from_rest" /
+                                   "config.yaml"))
+    last = flatten(stage_config(make_cfg("+experiment=walk3d_from_rest"), 11, Path("run")))
+    for name, listed in ABLATION.items():
+        cfg = make_cfg(f"+experiment={name}")
+        ours = flatten(cfg)
+        assert {k for k in set(agent) | set(ours)
+                if agent.get(k, "<missing>") != ours.get(k, "<missing>")} == set(listed), name
+        assert cfg.algo.pretrained == "agent:walk3d_from_rest"
+        assert {k for k in set(last) | set(ours) if last.get(k) != ours.get(k)} == (
+            set(listed) - {"env.physics_threads"}
+            | {"stages", "eval_env.init_noise", "eval_env.reference_init"}), name
+
+
+def test_the_imu_arm_adds_its_three_heads_to_the_agents_critic(tmp_path, capsys):
+    """The IMU arm starts from the agent: the actor as it was, the critic's five heads
+    carried over by name and the three IMU heads new; one short batch trains."""
+    from conftest import train_in_process
+
+    from loco.agents import checkpoint_file
+
+    cfg = make_cfg("+experiment=walk3d_imu", "progress=false", "frames_per_batch=50",
+                   "total_frames=50", "env.num_worlds=2", "eval_every=0",
+                   "checkpoint_every=0", "buffer.batch_size=2", "algo.utd_ratio=0.02")
+    run = train_in_process(cfg, tmp_path)
+    assert run.frames == 50
+    out = capsys.readouterr().out
+    assert "pretrained from agent:walk3d_from_rest" in out
+    saved = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=False)
+    agent = torch.load(checkpoint_file("walk3d_from_rest"), weights_only=False)
+    terms = list(saved["config"]["env"]["reward"]["terms"])
+    assert terms[-3:] == ["imu_roll", "imu_pitch", "imu_yaw"]
+    assert saved["modules"]["actor"].keys() == agent["modules"]["actor"].keys()

@@ -8,12 +8,14 @@ and resumed runs use the same statistics) and returns a TorchRL `EnvBase`.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from omegaconf import DictConfig, OmegaConf
-from torchrl.envs import EnvBase
 
 from loco.imports import import_object
+
+if TYPE_CHECKING:  # (imported by the configs' schemas, which need no torch)
+    from torchrl.envs import EnvBase
 
 
 def _register_gym_ids() -> None:

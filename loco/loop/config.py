@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import torch
 from omegaconf import DictConfig, OmegaConf
 
 from loco.paths import conf_dir
+
+if TYPE_CHECKING:
+    import torch
 
 # Keys a resumed run may change; everything else must match the run it continues.
 RESUMABLE_KEYS = (
@@ -88,6 +90,8 @@ def available_algos() -> list[str]:
 
 def resolve_device(name: str) -> torch.device:
     """`auto` picks CUDA when available; anything else is passed to torch.device."""
+    import torch
+
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     device = torch.device(name)

@@ -32,6 +32,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 from loco.envs import env_state as get_env_state
 from loco.envs import make_env
 from loco.envs.curriculum import curricula_state, env_curricula, for_evaluation, paced_keys
+from loco.errors import StopRequested
 from loco.imports import import_object
 from loco.loop import checkpoint as ckpt
 from loco.loop.collectors import make_collector
@@ -456,10 +457,6 @@ def _buffer_mode(cfg: DictConfig) -> str:
         raise ValueError(f"checkpoint.buffer={mode!r}: use true (every checkpoint), stop (at "
                          "the end and when stopped, the default) or false (never)")
     return "stop"
-
-
-class StopRequested(KeyboardInterrupt):
-    """Raised by `Run.record` after a SIGTERM (a scheduler's pre-emption, `kill <pid>`)."""
 
 
 def run_recipe(cfg: DictConfig) -> Run:

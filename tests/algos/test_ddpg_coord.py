@@ -19,7 +19,7 @@ STAGES = ("algo.stages=[{name: p0, kind: train_policy, policy: 0, frames: 200, r
           "aggregate, frames: 200}, {name: exp, kind: expand, copy_from: 0, frames: 200}, "
           "{name: ref, kind: refine, frames: 200}]")
 FAST = ["+algo=ddpg_coord", "env=gym", "total_frames=1000", "frames_per_batch=100",
-        "eval_every=100", "eval_episodes=1", "algo.milestone_episodes=2", "progress=false",
+        "eval_every=200", "eval_episodes=1", "algo.milestone_episodes=2", "progress=false",
         "buffer.batch_size=32", "algo.policy_hidden=[16]", "algo.critic_hidden=[32]", STAGES]
 
 
@@ -376,8 +376,8 @@ def test_a_stage_checkpoint_loads_as_that_stage_and_replays_its_evaluation(tmp_r
     for it in eval.csv (the same modules, active policy and episodes)."""
     from loco.evaluate import evaluate_run, load_policy
 
-    train_in_process(make_cfg(*FAST, "checkpoint_every=100", "checkpoint.snapshots=true"),
-                     tmp_run)
+    train_in_process(make_cfg(*FAST, "checkpoint_every=100", "checkpoint.snapshots=true",
+                              "eval_every=100"), tmp_run)
     early = load_policy(tmp_run, "frames_000000100")
     net = early.modules["actor"].module
     assert net.active == 0

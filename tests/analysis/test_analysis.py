@@ -195,7 +195,10 @@ def test_term_curves_and_left_right_heatmap_from_known_data(terms_run, tmp_path)
 
 # ---- notebooks -------------------------------------------------------------------------
 @needs_mpl
-@pytest.mark.parametrize("name", ["01_learning_curves", "02_muscle_activation"])
+@pytest.mark.parametrize("name", [
+    "01_learning_curves",
+    # its defaults run in the default suite (tests/test_notebooks.py)
+    pytest.param("02_muscle_activation", marks=pytest.mark.slow)])
 def test_notebook_runs_headless(sweep, tmp_path, name):
     pm = pytest.importorskip("papermill", reason="notebooks are executed with papermill "
                              "(pip install papermill ipykernel)")

@@ -76,6 +76,7 @@ def test_no_backend_error_says_what_to_install(monkeypatch):
         V.gl_backend()
 
 
+@pytest.mark.slow  # renders frames (~13 s); test_agents renders an agent's video
 def test_evaluate_writes_a_video_of_a_checkpoint(tmp_path):
     _backend_or_skip()
     run = tmp_path / "run"

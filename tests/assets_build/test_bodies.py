@@ -107,6 +107,7 @@ def test_moment_arm_signs_gait_range(models):
                     assert r * sgn > 0, f"{b}: {m.tendon(t).name} {jname} {deg:.0f} deg: {r}"
 
 
+@pytest.mark.slow  # every body over its joints' range against OpenSim's (~12 s)
 def test_moment_arm_signs_full_range_vs_osim(models, osim):
     for b in BODIES:
         bad, _ = validate.sign_violations(models[f"{b}.xml"], osim)

@@ -17,7 +17,7 @@ from conftest import ROOT, loco_cli
 ARGS = [
     "+algo=ddpg", "progress=false", "algo.hidden=[32,32]", "frames_per_batch=100",
     "collector.init_random_frames=200", "buffer.batch_size=64", "algo.utd_ratio=0.5",
-    "total_frames=3000", "checkpoint_every=500", "eval_every=1000", "eval_episodes=1",
+    "total_frames=1600", "checkpoint_every=400", "eval_every=800", "eval_episodes=1",
 ]
 
 
@@ -48,16 +48,16 @@ def _kill_after(run_dir, args: list[str], frames: int) -> dict:
 def test_sigkill_then_resume(tmp_path):
     run_dir = tmp_path / "run"
     last = run_dir / "checkpoints" / "last.pt"
-    killed_at = _kill_after(run_dir, ARGS, 1000)["frames"]
-    assert 1000 <= killed_at < 3000
+    killed_at = _kill_after(run_dir, ARGS, 800)["frames"]
+    assert 800 <= killed_at < 1600
 
     done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
     assert done.returncode == 0, done.stderr[-3000:]
     metrics = pd.read_csv(run_dir / "metrics.csv")
-    assert metrics.frames.tolist() == list(range(100, 3001, 100))
+    assert metrics.frames.tolist() == list(range(100, 1601, 100))
     assert metrics.updates.is_monotonic_increasing
-    assert pd.read_csv(run_dir / "eval.csv").frames.tolist() == [1000, 2000, 3000]
-    assert torch.load(last, weights_only=True)["frames"] == 3000
+    assert pd.read_csv(run_dir / "eval.csv").frames.tolist() == [800, 1600]
+    assert torch.load(last, weights_only=True)["frames"] == 1600
 
     ev = loco_cli("loco.evaluate", f"run={run_dir}", "episodes=1")
     assert ev.returncode == 0, ev.stderr[-3000:]
@@ -91,12 +91,12 @@ def test_sigterm_saves_at_a_batch_boundary_then_resumes(tmp_path):
     assert f"python -m loco.train resume={run_dir}" in out and "Traceback" not in err
     assert f"run folder: {run_dir}" in out
     stopped_at = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)["frames"]
-    assert 500 <= stopped_at < 3000  # checkpoint_every=0: only the stop wrote it
+    assert 500 <= stopped_at < 1600  # checkpoint_every=0: only the stop wrote it
     assert pd.read_csv(metrics_csv).frames.iloc[-1] == stopped_at
 
     done = loco_cli("loco.train", f"resume={run_dir}", "progress=false")
     assert done.returncode == 0, done.stderr[-3000:]
-    assert pd.read_csv(metrics_csv).frames.tolist() == list(range(100, 3001, 100))
+    assert pd.read_csv(metrics_csv).frames.tolist() == list(range(100, 1601, 100))
 
 
 @pytest.mark.slow
@@ -106,7 +106,8 @@ def test_a_staged_run_killed_inside_a_stage_resumes_there(tmp_path):
     run_dir = tmp_path / "run"
     stages = ("stages=[{name:a,frames:1000},{name:b,frames:1000,set:{algo:{lr_actor:1e-4}}},"
               "{name:c,frames:1000,replay:empty}]")
-    payload = _kill_after(run_dir, [*ARGS, stages], 1500)
+    args = [a for a in ARGS if not a.startswith("total_frames")] + ["total_frames=3000"]
+    payload = _kill_after(run_dir, [*args, stages], 1500)
     assert 1500 <= payload["frames"] < 2000 and payload["extra"]["run_stage"] == 1
     assert payload["stage_config"]["algo"]["lr_actor"] == 1e-4
 

@@ -66,6 +66,7 @@ def test_frames_per_batch_must_split_over_workers():
         make_collector(cfg, run.env_fn(), torch.nn.Linear(1, 1), 0, torch.device("cpu"))
 
 
+@pytest.mark.slow  # starts a local Ray cluster (~16 s)
 def test_ray_workers_get_new_weights_and_batches_are_per_world_rows():
     """Two actors in two processes; a batch is [workers * worlds, T]; after
     update_policy_weights_() the workers act with the learner's new weights."""
