@@ -11,7 +11,9 @@ env:
 algo:
   name: sac_vec_distill
   recipe: loco.algos.sac_vec_distill
-  teacher: ???              # run dir of a sac_vec run with env.obs_exclude=[v_tgt], checkpoint.buffer=true
+  teacher: ???              # a sac_vec run dir, checkpoint or agent:<name> with env.obs_exclude=[v_tgt]
+  teacher_frames: null      # where the teacher saved no replay buffer (an agent): distil on this
+                            #   many frames of its own stochastic rollouts in its eval_env setting
   distill_updates: 2000
   distill_batch: 128        # paper 000: batch 128, lr 1e-4, hidden 1024
   distill_lr: 1.0e-4

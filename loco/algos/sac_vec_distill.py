@@ -1,10 +1,14 @@
 """Paper 000 section 2.3: distil a vector-SAC teacher that saw only the body state into a
-larger student that also sees the target field (Eq. 17, from the teacher's saved replay
-buffer, v ~ N(0, noise_std) in place of the field), then RL fine-tuning of the student with
-`sac_vec`'s loop on the configured env (difficulty 1 by default).
+larger student that also sees the target field (Eq. 17, from the teacher's states, v ~
+N(0, noise_std) in place of the field), then RL fine-tuning of the student with `sac_vec`'s
+loop on the configured env (difficulty 1 by default).
 
-The teacher run must have left the field out (`env.obs_exclude=[v_tgt]`) and saved its
-buffer (`checkpoint.buffer=stop`, the default, or `true`). A run stopped during
+The teacher (`algo.teacher`: a run folder, a checkpoint or `agent:<name>`) must have left
+the field out (`env.obs_exclude=[v_tgt]`). Its states are its saved replay buffer
+(`checkpoint.buffer=stop`, the default, or `true`) or, where it saved none (a registered
+agent keeps modules only), `algo.teacher_frames` frames of its own stochastic rollouts in
+the setting it was evaluated in (its `eval_env`). The field goes where the student's
+observation has it (its `v_tgt` group), the teacher's groups around it. A run stopped during
 distillation redoes it on resume; afterwards `run.extra["distilled"]` skips it.
 """
 
@@ -14,14 +18,16 @@ from pathlib import Path
 
 import torch
 from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDict
 
 from loco.algos import sac_vec
 from loco.buffers import make_buffer
 from loco.envs import make_env
 from loco.loop.checkpoint import buffer_folder, compact_dumps, load_file
+from loco.loop.env_info import env_info
 from loco.loop.guards import check_losses_finite
 from loco.loop.metrics import CsvTable
-from loco.loop.run import Run
+from loco.loop.run import Run, eval_env_config
 from loco.objectives.distill import DistillationLoss
 from loco.objectives.sac_vec import VectorSACLoss
 
@@ -29,38 +35,82 @@ build = sac_vec.build
 eval_policy = sac_vec.eval_policy
 
 
-def load_teacher(run_dir: str | Path, device: torch.device, batch_size: int | None = None):
-    """The teacher's VectorSACLoss (actor + critics), its replay buffer and observation size."""
-    run_dir = Path(run_dir)
+def field_slot(teacher: dict[str, int], student: dict[str, int]) -> tuple[int, int]:
+    """(offset, width) in the student's observation of the groups the teacher lacks: the
+    student's groups must be the teacher's, in order and size, with one contiguous block
+    added (the target field)."""
+    names = list(student)
+    added = [i for i, g in enumerate(names) if g not in teacher]
+    rest = [g for g in names if g in teacher]
+    if (not added or added != list(range(added[0], added[-1] + 1)) or rest != list(teacher)
+            or any(student[g] != teacher[g] for g in rest)):
+        raise ValueError(f"student observation groups {student} must be the teacher's "
+                         f"{teacher} with the target field added in one place; check "
+                         "env.obs_exclude and the observation settings of both")
+    return sum(student[g] for g in names[:added[0]]), sum(student[names[i]] for i in added)
+
+
+def teacher_states(tcfg: DictConfig, payload: dict, actor, frames: int,
+                   batch_size: int, device: torch.device):
+    """A replay buffer of `frames` observations from the teacher's own stochastic rollouts,
+    its worlds reset as they end, in its evaluation setting (config `eval_env`)."""
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    env_cfg = eval_env_config(OmegaConf.to_container(tcfg.env, resolve=True), tcfg)
+    worlds = int(tcfg.env.get("num_worlds") or 1)
+    if "num_worlds" in env_cfg:
+        env_cfg["num_worlds"] = worlds
+    env = make_env(env_cfg, seed=int(tcfg.seed) + 4_000_037, env_state=payload["env_state"])
+    steps = -(-int(frames) // worlds)
+    with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+        td = env.rollout(steps, actor, break_when_any_done=False)
+    env.close()
+    obs = td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)]
+    buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(len(obs), device=device),
+                                    batch_size=int(batch_size))
+    buffer.extend(TensorDict({"observation": obs}, batch_size=obs.shape[:1]))
+    return buffer
+
+
+def load_teacher(source: str | Path, device: torch.device, batch_size: int | None = None,
+                 frames: int | None = None):
+    """The teacher's VectorSACLoss (actor + critics), a buffer of its states (its saved
+    replay buffer, else `frames` of its rollouts) and its observation groups."""
+    path = sac_vec.pretrained_file(str(source))
+    run_dir = path.parent.parent if path.parent.name == "checkpoints" else path.parent
     tcfg = OmegaConf.load(run_dir / "config.yaml")
     if batch_size:
         tcfg.buffer.batch_size = int(batch_size)
-    payload = load_file(run_dir / "checkpoints" / "last.pt")
-    if not payload.get("buffer_dir"):
-        raise ValueError(f"teacher run {run_dir} saved no replay buffer; train it with "
-                         "checkpoint.buffer=stop (the default) or true, to its end (distillation "
-                         "samples the teacher's states).")
+    payload = load_file(path)
+    if not payload.get("buffer_dir") and not frames:
+        raise ValueError(f"teacher {source} saved no replay buffer; train it with "
+                         "checkpoint.buffer=stop (the default) or true, to its end, or set "
+                         "algo.teacher_frames to distil on its own rollouts.")
     env = make_env(tcfg.env, seed=0, env_state=payload["env_state"])
     modules = sac_vec.build(tcfg, env)
     teacher = sac_vec.make_loss(tcfg, modules, env)
-    obs_dim = int(env.observation_spec["observation"].shape[-1])
+    groups = env_info(env)["obs_groups"]
     env.close()
     modules["actor"].load_state_dict(payload["modules"]["actor"])
     teacher.load_state_dict(payload["modules"]["loss"])
-    buffer = make_buffer(tcfg.buffer, device)
-    compact_dumps(buffer).loads(buffer_folder(Path(run_dir) / "checkpoints", payload["buffer_dir"]))
-    return teacher.to(device), buffer, obs_dim
+    if payload.get("buffer_dir"):
+        buffer = make_buffer(tcfg.buffer, device)
+        compact_dumps(buffer).loads(buffer_folder(path.parent, payload["buffer_dir"]))
+    else:
+        buffer = teacher_states(tcfg, payload, modules["actor"], int(frames),
+                                int(tcfg.buffer.batch_size), device)
+    return teacher.to(device), buffer, groups
 
 
-def distill(cfg: DictConfig, run: Run, student: VectorSACLoss, student_obs_dim: int) -> None:
+def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
+            student_groups: dict[str, int]) -> None:
     """Eq. 17 for `algo.distill_updates` updates; losses go to `distill.csv`."""
     a = cfg.algo
-    teacher, buffer, teacher_obs_dim = load_teacher(a.teacher, run.device, a.distill_batch)
-    field_dim = student_obs_dim - teacher_obs_dim
-    if field_dim <= 0:
-        raise ValueError(f"student observation ({student_obs_dim}) must extend the teacher's "
-                         f"({teacher_obs_dim}) with the target field; check env.obs_exclude.")
-    loss = DistillationLoss(student, teacher, field_dim, float(a.noise_std))
+    teacher, buffer, teacher_groups = load_teacher(a.teacher, run.device, a.distill_batch,
+                                                   a.teacher_frames)
+    field_at, field_dim = field_slot(teacher_groups, student_groups)
+    loss = DistillationLoss(student, teacher, field_dim, float(a.noise_std), field_at=field_at)
     params = [p for p in student.actor_network_params.values(True, True)] + \
              [p for p in student.qvalue_network_params.values(True, True)]
     opt = torch.optim.Adam(params, float(a.distill_lr))
@@ -85,9 +135,13 @@ def train(cfg: DictConfig, run: Run) -> None:
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     loss = sac_vec.make_loss(cfg, modules, env).to(run.device)
-    obs_dim = int(env.observation_spec["observation"].shape[-1])
+    groups = env_info(env)["obs_groups"]
     env.close()
+    if cfg.algo.pretrained and not run.restores_modules:
+        # a later stage, or a student trained on: its modules, no second distillation
+        sac_vec.load_pretrained(cfg.algo.pretrained, modules, loss, groups)
+        run.extra["distilled"] = True
     if not run.extra.get("distilled"):
-        distill(cfg, run, loss, obs_dim)
+        distill(cfg, run, loss, groups)
         run.extra["distilled"] = True
     sac_vec.fit(cfg, run, modules, loss)

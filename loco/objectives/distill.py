@@ -27,11 +27,19 @@ def gaussian_kl(loc_s, scale_s, loc_t, scale_t) -> torch.Tensor:
     return D.kl_divergence(D.Normal(loc_s, scale_s), D.Normal(loc_t, scale_t)).sum(-1)
 
 
+def with_field(obs: torch.Tensor, v: torch.Tensor, at: int | None = None) -> torch.Tensor:
+    """The student's observation: the teacher's ``obs`` [B, n] with the field ``v`` [B, f]
+    inserted at column ``at`` (None: appended)."""
+    at = obs.shape[-1] if at is None else int(at)
+    return torch.cat([obs[:, :at], v, obs[:, at:]], -1)
+
+
 class DistillationLoss(torch.nn.Module):
     """Eq. 17 between a teacher and a student `VectorSACLoss` (their actors and critics)."""
 
     def __init__(self, student: VectorSACLoss, teacher: VectorSACLoss, field_dim: int,
-                 noise_std: float = 0.1, obs_key: str = "observation"):
+                 noise_std: float = 0.1, obs_key: str = "observation",
+                 field_at: int | None = None):
         super().__init__()
         if student.head_names() != teacher.head_names():
             raise ValueError(f"student heads {student.head_names()} != teacher heads "
@@ -40,6 +48,7 @@ class DistillationLoss(torch.nn.Module):
         for p in teacher.parameters():
             p.requires_grad_(False)
         self.field_dim, self.noise_std, self.obs_key = int(field_dim), float(noise_std), obs_key
+        self.field_at = field_at  # where the field sits in the student's observation (None: last)
 
     def _dist_params(self, loss: VectorSACLoss, td: TensorDictBase):
         with loss.actor_network_params.to_module(loss.actor_network, preserve_module_state=False):
@@ -51,7 +60,8 @@ class DistillationLoss(torch.nn.Module):
         obs = batch.get(self.obs_key).reshape(-1, batch.get(self.obs_key).shape[-1])
         v = torch.randn(obs.shape[0], self.field_dim, device=obs.device) * self.noise_std
         teacher_td = TensorDict({self.obs_key: obs}, batch_size=obs.shape[:1])
-        student_td = TensorDict({self.obs_key: torch.cat([obs, v], -1)}, batch_size=obs.shape[:1])
+        student_td = TensorDict({self.obs_key: with_field(obs, v, self.field_at)},
+                                batch_size=obs.shape[:1])
         with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
             loc_t, scale_t, dist_t = self._dist_params(self.teacher, teacher_td)
             a_t, _ = compute_rsample_log_prob(dist_t)

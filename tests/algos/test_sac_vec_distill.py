@@ -48,3 +48,44 @@ def test_obs_exclude_drops_groups_and_names_unknown_ones():
     assert "v_tgt" not in env.observation_spec["obs"].keys()
     with pytest.raises(KeyError, match="nope"):
         make_env(make_cfg("+algo=sac_vec", "env=walk", "env.obs_exclude=[nope]").env)
+
+
+def test_the_field_goes_where_the_student_observes_it():
+    import torch
+
+    from loco.algos.sac_vec_distill import field_slot
+    from loco.objectives.distill import with_field
+
+    teacher = {"pelvis": 9, "r_leg": 44, "l_leg": 44, "phase": 2}
+    student = {"pelvis": 9, "r_leg": 44, "l_leg": 44, "v_tgt": 242, "phase": 2}
+    assert field_slot(teacher, student) == (97, 242)
+    assert field_slot({"a": 2}, {"a": 2, "v_tgt": 3}) == (2, 3)
+    for bad in ({"pelvis": 9, "v_tgt": 242, "r_leg": 44, "l_leg": 44, "phase": 2, "x": 1},
+                {"pelvis": 9, "r_leg": 44, "l_leg": 40, "v_tgt": 242, "phase": 2},
+                dict(teacher)):
+        with pytest.raises(ValueError, match="target field added in one place"):
+            field_slot(teacher, bad)
+    obs, v = torch.tensor([[1.0, 2.0, 3.0]]), torch.tensor([[9.0, 8.0]])
+    assert with_field(obs, v, 2).tolist() == [[1.0, 2.0, 9.0, 8.0, 3.0]]
+    assert with_field(obs, v).tolist() == [[1.0, 2.0, 3.0, 9.0, 8.0]]
+
+
+def test_a_teacher_without_a_buffer_is_distilled_on_its_own_rollouts(tmp_path):
+    """A teacher with a gait clock and no saved buffer (as a registered agent): its states
+    come from `algo.teacher_frames` of its rollouts; the student's field sits before the
+    clock, as its env observes them."""
+    teacher_dir = tmp_path / "teacher"
+    train_in_process(make_cfg("+algo=sac_vec", "env=walk", *SMALL, "total_frames=100",
+                              "env.obs_exclude=[v_tgt]", "env.observe_phase=true",
+                              "checkpoint.buffer=false"), teacher_dir)
+    student_dir = tmp_path / "student"
+    run = train_in_process(make_cfg("+algo=sac_vec_distill", *SMALL, "total_frames=100",
+                                    "env.observe_phase=true", f"algo.teacher={teacher_dir}",
+                                    "algo.teacher_frames=120", "algo.distill_updates=20",
+                                    "algo.distill_batch=16"), student_dir)
+    assert run.extra["distilled"]
+    log = pd.read_csv(student_dir / "distill.csv")
+    assert log["update"].tolist() == [0, 19]
+    assert log.loss_distill_policy.iloc[-1] < log.loss_distill_policy.iloc[0]
+    first_layer = run.modules["actor"].module[0].module[0].inp[0].weight
+    assert first_layer.shape[-1] == 341, "body state + target field + the clock"
