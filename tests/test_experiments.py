@@ -198,3 +198,15 @@ def test_the_imu_arm_adds_its_three_heads_to_the_agents_critic(tmp_path, capsys)
     terms = list(saved["config"]["env"]["reward"]["terms"])
     assert terms[-3:] == ["imu_roll", "imu_pitch", "imu_yaw"]
     assert saved["modules"]["actor"].keys() == agent["modules"]["actor"].keys()
+
+
+def test_the_student_is_the_walkers_setting_with_the_field_and_a_teacher():
+    """walk3d_student trains in walk3d_finetune's setting but for the distillation keys and
+    the observed target field."""
+    base, student = (flatten(make_cfg(f"+experiment={n}"))
+                     for n in ("walk3d_finetune", "walk3d_student"))
+    assert {k for k in set(base) | set(student) if base.get(k) != student.get(k)} == {
+        "algo.name", "algo.recipe", "algo.pretrained", "algo.teacher", "algo.teacher_frames",
+        "algo.distill_updates", "algo.distill_batch", "algo.distill_lr", "algo.noise_std",
+        "env.obs_exclude"}
+    assert student["algo.teacher"] == "agent:walk3d_from_rest" and student["env.obs_exclude"] == []
