@@ -41,7 +41,7 @@ def main() -> None:
     from omegaconf import OmegaConf
     from torchrl.envs.utils import step_mdp
 
-    from loco.algos.sac_vec_distill import field_slot
+    from loco.algos.sac_vec_distill import field_slot, teacher_checkpoint
     from loco.evaluate import load_policy
     from loco.loop.env_info import env_info
     from loco.objectives.distill import with_field
@@ -55,13 +55,9 @@ def main() -> None:
     cfg = OmegaConf.load(args.run / "config.yaml")
     if "teacher" not in cfg.algo:
         parser.error(f"{args.run}: not a distillation run (no algo.teacher)")
-    from loco import agents
-
-    teacher_src = Path(agents.resolve(str(cfg.algo.teacher)))
-    teacher_dir = teacher_src.parent.parent if teacher_src.suffix == ".pt" else teacher_src
+    teacher_dir, teacher_file = teacher_checkpoint(cfg.algo.teacher)
     student = load_policy(args.run, args.checkpoint)
-    teacher = load_policy(teacher_dir, teacher_src.stem if teacher_src.suffix == ".pt"
-                          else "auto")
+    teacher = load_policy(teacher_dir, teacher_file.stem)
     env = student.make_env(single_world=True)
     tenv = teacher.make_env(single_world=True)
     at, width = field_slot(env_info(tenv)["obs_groups"], env_info(env)["obs_groups"])

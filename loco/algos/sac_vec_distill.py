@@ -73,12 +73,18 @@ def teacher_states(tcfg: DictConfig, payload: dict, actor, frames: int,
     return buffer
 
 
+def teacher_checkpoint(source: str | Path) -> tuple[Path, Path]:
+    """(run folder, checkpoint file) of `algo.teacher`: a run folder, a checkpoint or
+    `agent:<name>` (`sac_vec.pretrained_file`)."""
+    path = sac_vec.pretrained_file(str(source))
+    return (path.parent.parent if path.parent.name == "checkpoints" else path.parent), path
+
+
 def load_teacher(source: str | Path, device: torch.device, batch_size: int | None = None,
                  frames: int | None = None):
     """The teacher's VectorSACLoss (actor + critics), a buffer of its states (its saved
     replay buffer, else `frames` of its rollouts) and its observation groups."""
-    path = sac_vec.pretrained_file(str(source))
-    run_dir = path.parent.parent if path.parent.name == "checkpoints" else path.parent
+    run_dir, path = teacher_checkpoint(source)
     tcfg = OmegaConf.load(run_dir / "config.yaml")
     if batch_size:
         tcfg.buffer.batch_size = int(batch_size)
