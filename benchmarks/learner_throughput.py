@@ -119,9 +119,7 @@ def sac_vec(fill: int = 250_000) -> Learner:
     loss = sac_vec.make_loss(cfg, modules, env)
     names, _, _ = sac_vec.reward_terms(env)
     a = cfg.algo
-    optims = [torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-              torch.optim.Adam(loss.qvalue_network_params.flatten_keys().values(), a.lr_critic),
-              torch.optim.Adam([loss.log_alpha], a.lr_alpha)]
+    optims = list(sac_vec.make_optimisers(cfg, loss).values())
     target = SoftUpdate(loss, tau=float(a.tau))
     buf = make_buffer(cfg.buffer, torch.device("cpu"))
     while len(buf) * int(cfg.buffer.segment_length - cfg.buffer.overlap) < fill:
@@ -151,7 +149,7 @@ def ddpg_coord() -> Learner:
     from torchrl.objectives import SoftUpdate
 
     from loco.algos import ddpg_coord
-    from loco.algos.common import action_spec
+    from loco.algos.common import action_spec, adam
     from loco.algos.ddpg import actor_due, critic_params, make_loss, update
     from loco.buffers import make_buffer
 
@@ -162,8 +160,8 @@ def ddpg_coord() -> Learner:
     a = cfg.algo
     loss = make_loss(cfg, {"actor": modules["actor"], "qvalue": modules["critic"]},
                      action_spec(env))
-    optims = {"actor": torch.optim.Adam(modules["actor"].parameters(), a.lr_actor),
-              "critic": torch.optim.Adam(critic_params(loss), a.lr_critic)}
+    optims = {"actor": adam(modules["actor"].parameters(), a.lr_actor),
+              "critic": adam(critic_params(loss), a.lr_critic)}
     target = SoftUpdate(loss, tau=float(a.tau))
     buf = make_buffer(cfg.buffer, torch.device("cpu"))
     buf.extend(ro.reshape(-1))
@@ -185,12 +183,13 @@ def ddpg_coord() -> Learner:
 
 def ppo() -> Learner:
     from loco.algos import ppo, ppo_imitation
+    from loco.algos.common import adam
 
     cfg = _cfg("+algo=ppo_imitation", "env.num_worlds=16")
     run, env, ro = _env_and_rollout(cfg, 16, 128)
     modules = ppo_imitation.build(cfg, env)
     loss = ppo.make_loss(cfg, modules)
-    opt = torch.optim.Adam(loss.parameters(), lr=float(cfg.algo.lr))
+    opt = adam(loss.parameters(), cfg.algo.lr)
     # the collector records the behaviour log-prob; here: the current policy's
     with torch.no_grad():
         modules["actor"](ro)

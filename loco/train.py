@@ -93,6 +93,27 @@ def _check_resume(args: list[str]) -> str | None:
     return None
 
 
+def _check_groups(args: list[str]) -> str | None:
+    """Before Hydra: each `group=option` (`+algo=`, `env=`, `+experiment=`, a sweep's
+    comma list) names a file in conf/<group>/ (`hydra/...` groups are left to Hydra, whose
+    plugins bring their own options). Returns the problem, or None."""
+    for a in args:
+        if "=" not in a or a.startswith(("-", "~")):
+            continue
+        key, value = a.split("=", 1)
+        group = key.lstrip("+").split("@")[0]
+        folder = conf_dir() / group
+        if group.startswith("hydra") or not folder.is_dir() \
+                or any(c in value for c in "()[]{}$*"):
+            continue
+        options = sorted(p.stem for p in folder.glob("*.yaml"))
+        for option in value.split(","):
+            if option not in options and option != "null":
+                return (f"{key}={option}: there is no conf/{group}/{option}.yaml; choose "
+                        f"one of {', '.join(options)}")
+    return None
+
+
 def main() -> None:
     """Fail fast, before Hydra makes a run folder, when no algorithm is named."""
     args = sys.argv[1:]
@@ -101,7 +122,7 @@ def main() -> None:
     if not named and not asks_hydra:
         print(_no_algo_message(), file=sys.stderr)
         raise SystemExit(2)
-    problem = None if asks_hydra else _check_resume(args)
+    problem = _check_groups(args) or (None if asks_hydra else _check_resume(args))
     if problem:
         print(f"loco.train: {problem}", file=sys.stderr)
         raise SystemExit(2)

@@ -31,7 +31,13 @@ def test_algos_are_config_files():
 
 def test_unknown_algo_and_unknown_key_are_named(tmp_path):
     proc = loco_cli("loco.train", "+algo=nope", cwd=tmp_path)
-    assert proc.returncode != 0 and "algo/nope" in proc.stderr
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+        "loco.train: +algo=nope: there is no conf/algo/nope.yaml; choose one of "
+        + ", ".join(available_algos())]
+    proc = loco_cli("loco.train", "-m", "+algo=sac", "env=gym,walkk", cwd=tmp_path)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "env=walkk: there is no conf/env/walkk.yaml" in proc.stderr
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "multirun").exists()
     proc = loco_cli("loco.train", "+algo=sac", "total_framez=10", cwd=tmp_path)
     assert proc.returncode != 0 and "total_framez" in proc.stderr
 

@@ -1,4 +1,5 @@
-"""Small pieces every recipe's update step uses: spec lookups, one optimiser step, loss means."""
+"""Small pieces every recipe's update step uses: spec lookups, the optimiser and one step of
+it, loss means."""
 
 from __future__ import annotations
 
@@ -30,6 +31,24 @@ def target_entropy(value: float | str, spec: TensorSpec) -> float | str:
         return value
     low, high = spec.space.low, spec.space.high
     return float(-low.numel() + torch.log((high - low) / 2).sum())
+
+
+def adam(params: Iterable[torch.Tensor], lr: float) -> torch.optim.Adam:
+    """Adam with PyTorch's fused step (one kernel over every parameter, on CPU and CUDA);
+    PyTorch's default on CPU loops over the parameters in Python, ~5x slower for the
+    dozens of small tensors of an actor-critic."""
+    params = list(params)
+    fused = all(p.is_floating_point() and p.device.type in ("cpu", "cuda") for p in params)
+    return torch.optim.Adam(params, float(lr), fused=fused or None)
+
+
+def loop_critics(cfg) -> bool:
+    """Whether a loss runs its critic ensemble as a loop of plain calls (TorchRL's
+    `deactivate_vmap`) instead of under `vmap`: on CPU, where the loop's matmuls are as fast
+    as the batched ones and a vmapped LayerNorm takes PyTorch's unfused path (~8x slower)."""
+    from loco.loop.config import resolve_device
+
+    return resolve_device(str(cfg.device)).type == "cpu"
 
 
 def loss_terms(loss_td: TensorDictBase) -> TensorDictBase:

@@ -11,13 +11,21 @@ from tensordict import TensorDict
 from tensordict.nn import TensorDictSequential
 from torch import nn
 from torchrl.modules import AdditiveGaussianModule, OrnsteinUhlenbeckProcessModule
-from torchrl.objectives import DDPGLoss, LossModule, SoftUpdate, TD3Loss, ValueEstimators
+from torchrl.objectives import DDPGLoss, LossModule, SoftUpdate, ValueEstimators
 
-from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
+from loco.algos.common import (
+    action_spec,
+    adam,
+    loop_critics,
+    mean_scalars,
+    obs_dim,
+    optimiser_step,
+)
 from loco.buffers import make_buffer
 from loco.loop.run import Run
 from loco.models.heads import deterministic_actor, q_critic
 from loco.objectives.bc_anchor import anchor_actor_loss
+from loco.objectives.td3 import TD3Loss
 
 
 def build(cfg: DictConfig, env) -> dict[str, nn.Module]:
@@ -53,8 +61,9 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], spec=None,
               gamma: float | None = None) -> LossModule:
     """DDPGLoss with target actor and critic, TD(0) targets at `gamma` (default
     `algo.gamma`); with
-    `algo.twin_critics` TorchRL's TD3Loss instead (Fujimoto et al. 2018: two critics, the
-    smaller target, target-policy noise `algo.policy_noise` clipped to `algo.noise_clip`).
+    `algo.twin_critics` TD3Loss instead (Fujimoto et al. 2018: two critics, the smaller
+    target, target-policy noise `algo.policy_noise` clipped to `algo.noise_clip`; TorchRL's
+    loss with the actor's step through the first critic only, `loco.objectives.td3`).
     n-step transitions (`buffer.n_steps`) carry `steps_to_next_obs`, which TD(0) turns into
     gamma^n."""
     a = cfg.algo
@@ -63,7 +72,7 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], spec=None,
             modules["actor"], modules["qvalue"], action_spec=spec,
             policy_noise=float(a.get("policy_noise", 0.2)),
             noise_clip=float(a.get("noise_clip", 0.5)), loss_function=a.loss_function,
-            delay_actor=True, delay_qvalue=True,
+            delay_actor=True, delay_qvalue=True, deactivate_vmap=loop_critics(cfg),
         )
     else:
         loss = DDPGLoss(modules["actor"], modules["qvalue"], loss_function=a.loss_function,
@@ -120,18 +129,18 @@ def critic_loss(loss: LossModule, batch) -> TensorDict:
     """`{loss_qvalue}` (TD3Loss.value_loss) or `{loss_value}` (DDPGLoss.loss_value): the
     same critic loss as the loss's forward, without computing the actor's (12 vs 17 ms per
     critic-only step of ddpg_coord with 3 policies)."""
-    if isinstance(loss, TD3Loss):
-        value, _ = loss.value_loss(batch)
-        return TensorDict({"loss_qvalue": value})
-    value, _ = loss.loss_value(batch)
-    return TensorDict({"loss_value": value})
+    if isinstance(loss, DDPGLoss):
+        value, _ = loss.loss_value(batch)
+        return TensorDict({"loss_value": value})
+    value, _ = loss.value_loss(batch)
+    return TensorDict({"loss_qvalue": value})
 
 
 def make_optimisers(cfg: DictConfig, loss: LossModule) -> dict[str, torch.optim.Optimizer]:
     a = cfg.algo
     return {
-        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": torch.optim.Adam(critic_params(loss), a.lr_critic),
+        "actor": adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": adam(critic_params(loss), a.lr_critic),
     }
 
 

@@ -23,7 +23,7 @@ from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.objectives import SoftUpdate
 
-from loco.algos.common import action_spec, mean_scalars
+from loco.algos.common import action_spec, adam, mean_scalars
 from loco.algos.ddpg import (
     actor_due,
     carry_twin_critics,
@@ -203,8 +203,8 @@ def train(cfg: DictConfig, run: Run) -> None:
         if fresh_stage and not critic_reset:
             carry_twin_critics(loss, prev_loss)
         target = SoftUpdate(loss, tau=float(a.tau))
-        optims = {"actor": torch.optim.Adam(params, st.get("lr_actor", a.lr_actor)),
-                  "critic": torch.optim.Adam(critic_params(loss),
+        optims = {"actor": adam(params, st.get("lr_actor", a.lr_actor)),
+                  "critic": adam(critic_params(loss),
                                              st.get("lr_critic", a.lr_critic))}
         reset_buffer = st.kind == "train_policy" or st.get("reset_buffer", st.kind == "aggregate")
         keep = fresh_stage and not reset_buffer and run.buffer is not None

@@ -13,7 +13,7 @@ from torch import nn
 from torchrl.data import LazyTensorStorage, SamplerWithoutReplacement, TensorDictReplayBuffer
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from loco.algos.common import action_spec, mean_scalars, obs_dim, optimiser_step
+from loco.algos.common import action_spec, adam, mean_scalars, obs_dim, optimiser_step
 from loco.loop.run import Run
 from loco.models.heads import tanh_normal_actor, v_critic
 
@@ -61,7 +61,7 @@ def train(cfg: DictConfig, run: Run, build_fn=None, prepare_fn=None) -> None:
         run.extra["prepare"] = prepare_fn(cfg, run, env, modules)
     env.close()
     loss = make_loss(cfg, modules).to(run.device)
-    optim = torch.optim.Adam(loss.parameters(), lr=float(cfg.algo.lr))
+    optim = adam(loss.parameters(), cfg.algo.lr)
     run.track({**modules, "loss": loss}, {"optim": optim}, modules["actor"])
     ppo_iterations(cfg, run, modules["actor"], loss, [optim])
 

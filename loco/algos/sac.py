@@ -12,6 +12,8 @@ from torchrl.objectives import SACLoss, SoftUpdate, ValueEstimators
 
 from loco.algos.common import (
     action_spec,
+    adam,
+    loop_critics,
     mean_scalars,
     obs_dim,
     optimiser_step,
@@ -46,6 +48,7 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> SACLoss:
         alpha_init=float(a.alpha_init),
         action_spec=action_spec(env),
         target_entropy=target_entropy(a.target_entropy, action_spec(env)),
+        deactivate_vmap=loop_critics(cfg),
     )
     loss.make_value_estimator(ValueEstimators.TD0, gamma=float(a.gamma))
     return loss
@@ -54,11 +57,11 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> SACLoss:
 def make_optimisers(cfg: DictConfig, loss: SACLoss) -> dict[str, torch.optim.Optimizer]:
     a = cfg.algo
     return {
-        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": torch.optim.Adam(
+        "actor": adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": adam(
             loss.qvalue_network_params.flatten_keys().values(), a.lr_critic
         ),
-        "alpha": torch.optim.Adam([loss.log_alpha], a.lr_alpha),
+        "alpha": adam([loss.log_alpha], a.lr_alpha),
     }
 
 

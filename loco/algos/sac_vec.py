@@ -17,6 +17,8 @@ from torchrl.objectives import SoftUpdate
 
 from loco.algos.common import (
     action_spec,
+    adam,
+    loop_critics,
     mean_scalars,
     obs_dim,
     optimiser_step,
@@ -87,6 +89,7 @@ def make_loss(cfg: DictConfig, modules: dict[str, nn.Module], env) -> VectorSACL
         reward_key=key, loss_function=a.loss_function, alpha_init=float(a.alpha_init),
         action_spec=action_spec(env),
         target_entropy=target_entropy(a.target_entropy, action_spec(env)),
+        deactivate_vmap=loop_critics(cfg),
     )
 
 
@@ -168,17 +171,21 @@ def replay_keys(loss: VectorSACLoss) -> list:
     return sorted(keys | nxt | flags, key=str)
 
 
+def make_optimisers(cfg: DictConfig, loss: VectorSACLoss) -> dict[str, torch.optim.Optimizer]:
+    a = cfg.algo
+    return {
+        "actor": adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
+        "critic": adam(loss.qvalue_network_params.flatten_keys().values(), a.lr_critic),
+        "alpha": adam([loss.log_alpha], a.lr_alpha),
+    }
+
+
 def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSACLoss,
         extra_modules: dict[str, nn.Module] | None = None) -> None:
     """The SAC loop: collect, segment/extend, sample, loss, step, targets, priorities, log."""
     a = cfg.algo
     target = SoftUpdate(loss, tau=float(a.tau))
-    optims = {
-        "actor": torch.optim.Adam(loss.actor_network_params.flatten_keys().values(), a.lr_actor),
-        "critic": torch.optim.Adam(loss.qvalue_network_params.flatten_keys().values(),
-                                   a.lr_critic),
-        "alpha": torch.optim.Adam([loss.log_alpha], a.lr_alpha),
-    }
+    optims = make_optimisers(cfg, loss)
     buffer = make_buffer(cfg.buffer, run.device)
     segmented = hasattr(buffer, "segmenter")
     if not segmented and int(cfg.buffer.get("n_steps", 1)) > 1:
