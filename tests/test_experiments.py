@@ -210,3 +210,44 @@ def test_the_student_is_the_walkers_setting_with_the_field_and_a_teacher():
         "algo.distill_updates", "algo.distill_batch", "algo.distill_lr", "algo.noise_std",
         "env.obs_exclude"}
     assert student["algo.teacher"] == "agent:walk3d_from_rest" and student["env.obs_exclude"] == []
+
+
+def test_the_field_blind_agent_loads_into_a_run_that_observes_the_field():
+    """The walker saw no target field; loaded into a run that observes it (the field sits
+    between its groups, before the gait clock) its actor acts as the agent's whatever the
+    field holds: the field's columns start at zero weight where the field sits."""
+    from tensordict import TensorDict
+
+    from loco.agents import checkpoint_file
+    from loco.algos import sac_vec
+    from loco.envs import make_env
+    from loco.loop.env_info import env_info
+
+    blind, seeing = (make_cfg("+experiment=walk3d_finetune", *extra, "env.num_worlds=1")
+                     for extra in ((), ("env.obs_exclude=[]",)))
+    nets = {}
+    for name, cfg in (("blind", blind), ("seeing", seeing)):
+        env = make_env(cfg.env)
+        groups = env_info(env)["obs_groups"]
+        modules = sac_vec.build(cfg, env)
+        loss = sac_vec.make_loss(cfg, modules, env)
+        env.close()
+        sac_vec.load_pretrained(cfg.algo.pretrained, modules, loss, groups)
+        nets[name] = modules["actor"], groups
+    names = list(nets["seeing"][1])
+    added = [g for g in names if g not in nets["blind"][1]]
+    assert added == ["v_tgt"] and names.index("v_tgt") < len(names) - 1  # not appended
+    at = sum(nets["seeing"][1][g] for g in names[:names.index("v_tgt")])
+    width = nets["seeing"][1]["v_tgt"]
+    torch.manual_seed(0)
+    obs = torch.randn(4, sum(nets["seeing"][1].values()))
+    agent = torch.load(checkpoint_file("walk3d_from_rest"), weights_only=False)
+    nets["blind"][0].load_state_dict(agent["modules"]["actor"])
+    with torch.no_grad():
+        ref = nets["blind"][0](TensorDict(
+            observation=torch.cat([obs[:, :at], obs[:, at + width:]], -1), batch_size=[4]))
+        for scale in (0.0, 5.0):
+            field = obs.clone()
+            field[:, at:at + width] *= scale
+            out = nets["seeing"][0](TensorDict(observation=field, batch_size=[4]))
+            torch.testing.assert_close(out["loc"], ref["loc"])

@@ -33,7 +33,7 @@ from loco.models.action_prior import initial_excitation, start_gaussian_at
 from loco.models.heads import q_critic, tanh_normal_actor
 from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
-from loco.objectives.widen_inputs import appended_groups, widen_first_layers
+from loco.objectives.widen_inputs import added_groups, widen_first_layers
 
 
 def reward_terms(env, vector: bool = True) -> tuple[list[str], list[float], str]:
@@ -112,8 +112,9 @@ def pretrained_file(source: str) -> Path:
 def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss,
                     obs_groups: dict[str, int] | None = None) -> None:
     """Start from another run's actor and critic (its last checkpoint or a named one),
-    critic heads matched by term name; observation groups this run appends after the
-    pretrained run's (``obs_groups``, read against its env_info.json) start at zero weight."""
+    critic heads matched by term name; observation groups this run adds to the pretrained
+    run's (``obs_groups``, read against its env_info.json; one block, anywhere) start at zero
+    weight."""
     path = pretrained_file(run_dir)
     payload = load_file(path)
     theirs = payload["config"].get("algo", {}).get("actor", {}).get("max_std")
@@ -131,7 +132,7 @@ def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSAC
             raise ValueError(f"algo.pretrained={run_dir}: its actor's layers differ from this "
                              f"run's and {info} (its observation groups) is missing, so the "
                              "difference cannot be matched; pretrain with the same env settings")
-        at, extra = appended_groups(groups, obs_groups)
+        at, extra = added_groups(groups, obs_groups)
         actor_state = widen_first_layers(actor_state, own_actor, at, extra)
         loss_state = widen_first_layers(loss_state, loss.state_dict(), at, extra)
         print(f"sac_vec: pretrained inputs widened by {extra} (new groups start at weight 0)")

@@ -21,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 
 from loco.algos import sac_vec
+from loco.algos.common import adam
 from loco.buffers import make_buffer
 from loco.envs import make_env
 from loco.loop.checkpoint import buffer_folder, compact_dumps, load_file
@@ -30,6 +31,7 @@ from loco.loop.metrics import CsvTable
 from loco.loop.run import Run, eval_env_config
 from loco.objectives.distill import DistillationLoss
 from loco.objectives.sac_vec import VectorSACLoss
+from loco.objectives.widen_inputs import added_groups
 
 build = sac_vec.build
 eval_policy = sac_vec.eval_policy
@@ -39,15 +41,15 @@ def field_slot(teacher: dict[str, int], student: dict[str, int]) -> tuple[int, i
     """(offset, width) in the student's observation of the groups the teacher lacks: the
     student's groups must be the teacher's, in order and size, with one contiguous block
     added (the target field)."""
-    names = list(student)
-    added = [i for i, g in enumerate(names) if g not in teacher]
-    rest = [g for g in names if g in teacher]
-    if (not added or added != list(range(added[0], added[-1] + 1)) or rest != list(teacher)
-            or any(student[g] != teacher[g] for g in rest)):
+    try:
+        at, width = added_groups(teacher, student)
+    except ValueError:
+        width = 0
+    if not width:
         raise ValueError(f"student observation groups {student} must be the teacher's "
                          f"{teacher} with the target field added in one place; check "
                          "env.obs_exclude and the observation settings of both")
-    return sum(student[g] for g in names[:added[0]]), sum(student[names[i]] for i in added)
+    return at, width
 
 
 def teacher_states(tcfg: DictConfig, payload: dict, actor, frames: int,
@@ -119,7 +121,7 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
     loss = DistillationLoss(student, teacher, field_dim, float(a.noise_std), field_at=field_at)
     params = [p for p in student.actor_network_params.values(True, True)] + \
              [p for p in student.qvalue_network_params.values(True, True)]
-    opt = torch.optim.Adam(params, float(a.distill_lr))
+    opt = adam(params, a.distill_lr)
     log = CsvTable(run.dir / "distill.csv")
     for update in range(int(a.distill_updates)):
         batch = buffer.sample()

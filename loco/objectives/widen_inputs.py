@@ -1,9 +1,10 @@
-"""Start a pretrained actor and critic on a wider observation (new groups appended).
+"""Start a pretrained actor and critic on a wider observation (new groups added).
 
-A run that adds observation groups after the pretrained run's (e.g. ``env.observe_target``)
-gets the old first-layer weights with zero columns for the new inputs, so the loaded policy
-and critic compute what they did until training makes use of the new inputs (the critic's
-input is the observation then the action: the columns go between them).
+A run whose observation adds groups to the pretrained run's (e.g. ``env.observe_target``
+appended, or the target field a field-blind teacher left out, back in its place) gets the
+old first-layer weights with zero columns for the new inputs, so the loaded policy and
+critic compute what they did until training makes use of the new inputs (the critic's
+input is the observation then the action: the columns go inside the observation's part).
 """
 
 from __future__ import annotations
@@ -13,22 +14,29 @@ from collections.abc import Mapping
 import torch
 
 
-def appended_groups(old: Mapping[str, int], new: Mapping[str, int]) -> tuple[int, int]:
-    """(old observation width, width added) when ``new`` is ``old`` (same groups, order and
-    sizes) with groups appended; otherwise an error naming both."""
-    names = list(old)
-    if list(new)[:len(names)] != names or any(new[g] != old[g] for g in names):
+def added_groups(old: Mapping[str, int], new: Mapping[str, int]) -> tuple[int, int]:
+    """(offset, width) in the new observation of the groups ``new`` adds to ``old``: ``new``
+    must be ``old`` (same groups, order and sizes) with one contiguous block of groups added
+    anywhere; otherwise an error naming both."""
+    names = list(new)
+    added = [i for i, g in enumerate(names) if g not in old]
+    kept = [g for g in names if g in old]
+    if (kept != list(old) or any(new[g] != old[g] for g in kept)
+            or (added and added != list(range(added[0], added[-1] + 1)))):
         raise ValueError(f"pretrained run observed groups {dict(old)}, this run {dict(new)}: "
-                         "a pretrained actor/critic can only take groups appended after its "
-                         "own (same order and sizes); match the env's observation settings")
-    return sum(old.values()), sum(new[g] for g in list(new)[len(names):])
+                         "a pretrained actor/critic can only take its own groups (same order "
+                         "and sizes) with one block of groups added; match the env's "
+                         "observation settings")
+    if not added:
+        return sum(old.values()), 0
+    return sum(new[g] for g in names[:added[0]]), sum(new[names[i]] for i in added)
 
 
 def widen_first_layers(state: Mapping[str, torch.Tensor], own: Mapping[str, torch.Tensor],
                        at: int, extra: int) -> dict[str, torch.Tensor]:
     """``state`` with each weight that is ``extra`` columns narrower than ``own``'s (the last
-    dim; twin critics stack theirs, [2, out, in]) given zero columns at ``at`` (the end of
-    the old observation); everything else unchanged."""
+    dim; twin critics stack theirs, [2, out, in]) given zero columns at ``at`` (where the
+    added groups start); everything else unchanged."""
     out = dict(state)
     if extra == 0:
         return out

@@ -470,13 +470,17 @@ def sac_vec_batch(td: TensorDict) -> TensorDict:
 
 
 def test_widen_first_layers_inserts_zero_columns_between_observation_and_action():
-    """Appended observation groups get zero input weights, placed after the old observation
-    (before the critic's action columns); a reordered observation is refused."""
-    from loco.objectives.widen_inputs import appended_groups, widen_first_layers
+    """Added observation groups get zero input weights where they sit in the observation
+    (before the critic's action columns); a reordered observation or two added blocks are
+    refused."""
+    from loco.objectives.widen_inputs import added_groups, widen_first_layers
 
-    assert appended_groups({"a": 3, "b": 2}, {"a": 3, "b": 2, "c": 4}) == (5, 4)
-    with pytest.raises(ValueError, match="appended after"):
-        appended_groups({"a": 3, "b": 2}, {"b": 2, "a": 3, "c": 4})
+    assert added_groups({"a": 3, "b": 2}, {"a": 3, "b": 2, "c": 4}) == (5, 4)
+    assert added_groups({"a": 3, "b": 2}, {"a": 3, "c": 4, "d": 1, "b": 2}) == (3, 5)
+    assert added_groups({"a": 3, "b": 2}, {"a": 3, "b": 2}) == (5, 0)
+    for bad in ({"b": 2, "a": 3, "c": 4}, {"c": 1, "a": 3, "d": 1, "b": 2}, {"a": 4, "b": 2}):
+        with pytest.raises(ValueError, match="one block of groups added"):
+            added_groups({"a": 3, "b": 2}, bad)
     old = {"w": torch.arange(14.0).reshape(2, 7), "b": torch.ones(2), "h": torch.ones(4, 4)}
     own = {"w": torch.full((2, 9), 7.0), "b": torch.zeros(2), "h": torch.zeros(4, 4)}
     out = widen_first_layers(old, own, at=5, extra=2)
@@ -532,5 +536,5 @@ def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
     groups, modules = env_info(env)["obs_groups"], sac_vec.build(wrong, env)
     loss = sac_vec.make_loss(wrong, modules, env)
     env.close()
-    with pytest.raises(ValueError, match="appended after"):
+    with pytest.raises(ValueError, match="one block of groups added"):
         sac_vec.load_pretrained(wrong.algo.pretrained, modules, loss, groups)
