@@ -398,7 +398,20 @@ def _load_named(targets: Mapping[str, Any], states: Mapping[str, Any], what: str
             f"checkpoint has no {what} state for {missing}; it comes from another recipe."
         )
     for name, target in targets.items():
+        kept = _step_implementation(target)
         target.load_state_dict(states[name])
+        for group, flags in zip(getattr(target, "param_groups", []), kept):
+            group.update(flags)
+
+
+# how an optimiser steps (not what it learnt): a checkpoint keeps the flags it was saved
+# with, so an older run resumed would otherwise step with its old implementation
+_IMPLEMENTATION = ("fused", "foreach")
+
+
+def _step_implementation(target: Any) -> list[dict[str, Any]]:
+    return [{k: g[k] for k in _IMPLEMENTATION if k in g}
+            for g in getattr(target, "param_groups", [])]
 
 
 def _max_steps(cfg: DictConfig) -> int:

@@ -101,3 +101,20 @@ def test_fused_adam_steps_like_torch_adam():
             opt.step()
     for p, q in zip(nets[0].parameters(), nets[1].parameters()):
         assert torch.allclose(p, q, atol=1e-5)
+
+
+def test_a_resumed_optimiser_keeps_its_fused_step_and_loads_the_saved_state():
+    """A checkpoint from before the fused step (Adam's default flags) loads its moments into
+    the fused Adam and leaves it fused."""
+    from loco.loop.run import _load_named
+
+    torch.manual_seed(0)
+    net = nn.Linear(3, 2)
+    old = torch.optim.Adam(net.parameters(), 1e-2)
+    net(torch.randn(4, 3)).sum().backward()
+    old.step()
+    new = adam(net.parameters(), 1e-2)
+    _load_named({"actor": new}, {"actor": old.state_dict()}, "optimiser")
+    assert new.param_groups[0]["fused"] is True
+    for p in net.parameters():
+        torch.testing.assert_close(new.state[p]["exp_avg"], old.state[p]["exp_avg"])
