@@ -6,8 +6,9 @@
 # of two seed-0 runs' critic diverged in expand and stood 1.00 s at the end).
 # python -m loco.train +experiment=stand_paper004   (1.34M frames; ~3 h alone on one core)
 # Committed figures: from scratch, seeds 0 / 1 / 2: 4.98 / 4.47 / 5.00 s mean over the 35
-# milestone episodes of refine3; over 200 fresh episodes 4.96 / 4.76 / 4.93 s; without the LayerNorm (the chain of runs behind the earlier agent) 4.21 s and 4.00 s,
-# its seeds 1 and 2 2.85 and 2.78 s.
+# milestone episodes of refine3; over 200 fresh episodes 4.96 / 4.76 / 4.93 s; without the
+# LayerNorm (the chain of runs behind the earlier agent) 4.21 s and 4.00 s, its seeds 1 and
+# 2 2.85 and 2.78 s.
 defaults:
   - /algo: ddpg_coord_td3
   - _self_
