@@ -222,6 +222,7 @@ def test_the_field_blind_agent_loads_into_a_run_that_observes_the_field():
     from loco.algos import sac_vec
     from loco.envs import make_env
     from loco.loop.env_info import env_info
+    from loco.objectives.distill import without_field
 
     blind, seeing = (make_cfg("+experiment=walk3d_finetune", *extra, "env.num_worlds=1")
                      for extra in ((), ("env.obs_exclude=[]",)))
@@ -245,7 +246,7 @@ def test_the_field_blind_agent_loads_into_a_run_that_observes_the_field():
     nets["blind"][0].load_state_dict(agent["modules"]["actor"])
     with torch.no_grad():
         ref = nets["blind"][0](TensorDict(
-            observation=torch.cat([obs[:, :at], obs[:, at + width:]], -1), batch_size=[4]))
+            observation=without_field(obs, at, width), batch_size=[4]))
         for scale in (0.0, 5.0):
             field = obs.clone()
             field[:, at:at + width] *= scale

@@ -44,7 +44,7 @@ def main() -> None:
     from loco.algos.sac_vec_distill import field_slot, teacher_checkpoint
     from loco.evaluate import load_policy
     from loco.loop.env_info import env_info
-    from loco.objectives.distill import with_field
+    from loco.objectives.distill import with_field, without_field
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("run", type=Path)
@@ -69,7 +69,7 @@ def main() -> None:
         td = env.reset()
         for _ in range(1000):
             obs = td["observation"].reshape(1, -1)
-            body = torch.cat([obs[:, :at], obs[:, at + width:]], -1)
+            body = without_field(obs, at, width)
             states.append((obs, body))
             td.set("action", mean_action(teacher, body).reshape(env.action_spec.shape))
             td = env.step(td)

@@ -204,8 +204,7 @@ def train(cfg: DictConfig, run: Run) -> None:
             carry_twin_critics(loss, prev_loss)
         target = SoftUpdate(loss, tau=float(a.tau))
         optims = {"actor": adam(params, st.get("lr_actor", a.lr_actor)),
-                  "critic": adam(critic_params(loss),
-                                             st.get("lr_critic", a.lr_critic))}
+                  "critic": adam(critic_params(loss), st.get("lr_critic", a.lr_critic))}
         reset_buffer = st.kind == "train_policy" or st.get("reset_buffer", st.kind == "aggregate")
         keep = fresh_stage and not reset_buffer and run.buffer is not None
         buffer = run.buffer if keep else make_buffer(cfg.buffer, run.device)

@@ -34,6 +34,12 @@ def with_field(obs: torch.Tensor, v: torch.Tensor, at: int | None = None) -> tor
     return torch.cat([obs[:, :at], v, obs[:, at:]], -1)
 
 
+def without_field(obs: torch.Tensor, at: int, width: int) -> torch.Tensor:
+    """The teacher's observation: the student's ``obs`` [B, n] without the ``width`` field
+    columns from ``at`` (the inverse of `with_field`)."""
+    return torch.cat([obs[:, :at], obs[:, at + width:]], -1)
+
+
 class DistillationLoss(torch.nn.Module):
     """Eq. 17 between a teacher and a student `VectorSACLoss` (their actors and critics)."""
 
