@@ -146,10 +146,12 @@ def success_line(rule: dict[str, Any], rows: list[dict[str, Any]]) -> str:
 
 
 def _print_rows(rows: list[dict[str, Any]]) -> None:
-    print("episode  steps  seconds    return  lasted  distance_m")
+    targets = any(not math.isnan(r.get("targets", math.nan)) for r in rows)
+    print("episode  steps  seconds    return  lasted  distance_m" + "  targets" * targets)
     for r in rows:
         print(f"{r['episode']:>7}  {r['steps']:>5}  {r['seconds']:>7.2f}  {r['return']:>8.1f}"
-              f"  {str(r['lasted']):>6}  {r['distance_m']:>10.2f}")
+              f"  {str(r['lasted']):>6}  {r['distance_m']:>10.2f}"
+              + (f"  {r['targets']:>7.0f}" if targets else ""))
 
 
 def _flag(value: Any) -> bool:

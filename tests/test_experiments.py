@@ -156,7 +156,8 @@ def test_the_walker_experiments_run_through_all_their_stages(name, body, tmp_pat
 ABLATION = {  # each arm against the agent's own config (assets/agents/walk3d_from_rest)
     "walk3d_finetune": {"algo.pretrained": "the agent's modules", "total_frames": "the budget",
                         "algo.critic_warmup_frames": "critic-only updates first (new heads)",
-                        "env.physics_threads": "a key added to the code since (default 1)"},
+                        "env.physics_threads": "a key added to the code since (default 1)",
+                        "env.target_reach_m": "a key added to the code since (default null)"},
 }
 ABLATION["walk3d_imu"] = ABLATION["walk3d_finetune"] | {
     f"env.reward.terms.imu_{a}": "the Eq. 10 term" for a in ("roll", "pitch", "yaw")}
@@ -175,7 +176,7 @@ def test_the_imu_ablation_arms_are_the_walkers_last_stage_from_the_agent():
                 if agent.get(k, "<missing>") != ours.get(k, "<missing>")} == set(listed), name
         assert cfg.algo.pretrained == "agent:walk3d_from_rest"
         assert {k for k in set(last) | set(ours) if last.get(k) != ours.get(k)} == (
-            set(listed) - {"env.physics_threads"}
+            set(listed) - {"env.physics_threads", "env.target_reach_m"}
             | {"stages", "eval_env.init_noise", "eval_env.reference_init"}), name
 
 
@@ -210,6 +211,17 @@ def test_the_student_is_the_walkers_setting_with_the_field_and_a_teacher():
         "algo.distill_updates", "algo.distill_batch", "algo.distill_lr", "algo.noise_std",
         "env.obs_exclude"}
     assert student["algo.teacher"] == "agent:walk3d_from_rest" and student["env.obs_exclude"] == []
+
+
+def test_the_steering_run_is_the_walkers_setting_at_difficulty_2_with_the_field():
+    """walk3d_steer trains the agent on in walk3d_finetune's setting but for the observed
+    field, the targets at +-90 deg reached within 1 m, Eq. 13's term and its budget."""
+    base, steer = (flatten(make_cfg(f"+experiment={n}"))
+                   for n in ("walk3d_finetune", "walk3d_steer"))
+    assert {k for k in set(base) | set(steer) if base.get(k) != steer.get(k)} == {
+        "env.obs_exclude", "env.difficulty", "env.target_reach_m",
+        "env.reward.terms.velocity_deviation", "total_frames"}
+    assert steer["algo.pretrained"] == "agent:walk3d_from_rest"
 
 
 def test_the_field_blind_agent_loads_into_a_run_that_observes_the_field():

@@ -214,6 +214,9 @@ class WalkConfig(StartConfig, TaskConfig):
     """0: constant 1.4 m/s; 1: target straight ahead; 2: +-90 deg; 3: +-180 deg, 2 targets."""
     sink_r: list[float] = field(default_factory=lambda: [5.0, 5.0])
     """m: [lo, hi] distance of each new target (osim-rl draws 5-7; paper 000: 5)."""
+    target_reach_m: float | None = None
+    """m: a target counts as reached (and the next is drawn) once the pelvis comes this near;
+    null: L2M2019's rule, staying within 0.3 m of it for 2-4 s."""
     field_spacing: float = 0.5
     """m between the 11 x 11 observed target-field points (osim-rl's code: 1.0)."""
     parts: dict[str, str] = field(default_factory=lambda: {

@@ -6,7 +6,9 @@ oscillates with the distance d to it (``v_amp_rng`` 0.8-1.8 m/s, random phase ph
 ``amp = hi`` for d > d_sink + 1, ``0.5 (hi - lo) sin(ph0 + 2 pi d / d_sink) + mean`` for
 d > 1 m, and that value at 1 m times d within 1 m (d_sink = sink distance when it was
 drawn). When the agent stays within 0.3 m of the sink for a random 2-4 s, a new sink is
-drawn further along the path (difficulty 1, 2: without end; difficulty 3: 2 targets).
+drawn further along the path (difficulty 1, 2: without end; difficulty 3: 2 targets);
+with ``reach_m`` set, coming within ``reach_m`` of it is enough (not in osim-rl: a walker
+that passes its targets without stopping, issue 43's steering measure).
 Sink draws: difficulty 1: th = 0 (straight ahead); 2: th in +-90 deg; 3: th in +-180 deg;
 r in ``sink_r`` (osim-rl: 5-7 m; paper 000 puts the difficulty-1 target at [5, 0]:
 the Walk task defaults to ``sink_r: [5, 5]``, `loco.envs.config.WalkConfig`).
@@ -40,11 +42,15 @@ class VTgtField:
         sink_r: tuple[float, float] = (5.0, 7.0),
         v_amp_rng: tuple[float, float] = (0.8, 1.8),
         rng: np.random.Generator | None = None,
+        reach_m: float | None = None,
     ) -> None:
         if difficulty not in (0, 1, 2, 3):
             raise ValueError(f"difficulty must be 0, 1, 2 or 3, got {difficulty}")
         self.n, self.difficulty = n, difficulty
+        if reach_m is not None and not reach_m > 0:
+            raise ValueError(f"env.target_reach_m must be positive or null, got {reach_m}")
         self.sink_r, self.v_amp_rng = tuple(sink_r), tuple(v_amp_rng)
+        self.reach_m = reach_m
         self.rng = rng or np.random.default_rng()
         self.p_sink = np.zeros((n, 2))
         self.d_sink = np.ones(n)
@@ -84,9 +90,13 @@ class VTgtField:
         """Advance the target timers; returns the worlds that reached their target."""
         if self.difficulty == 0:
             return np.zeros(self.n, bool)
-        near = np.linalg.norm(self.p_sink - pose[:, :2], axis=1) < R_TARGET
-        self.t_target = np.where(near, self.t_target + dt, 0.0)
-        hit = (self.t_target > self.t0_target) & (self.i_target <= N_TARGETS[self.difficulty])
+        dist = np.linalg.norm(self.p_sink - pose[:, :2], axis=1)
+        if self.reach_m is None:
+            self.t_target = np.where(dist < R_TARGET, self.t_target + dt, 0.0)
+            hit = self.t_target > self.t0_target
+        else:
+            hit = dist < self.reach_m
+        hit &= self.i_target <= N_TARGETS[self.difficulty]
         new = hit & (self.i_target < N_TARGETS[self.difficulty])
         if new.any():
             idx = np.flatnonzero(new)
@@ -96,6 +106,10 @@ class VTgtField:
         self.i_target[hit] += 1
         self.t_target[hit] = 0.0
         return hit
+
+    def reached(self, idx: np.ndarray) -> np.ndarray:
+        """Targets worlds ``idx`` reached since their reset."""
+        return self.i_target[np.asarray(idx, int)] - 1
 
     # ---- sampling ------------------------------------------------------------------------
     def _vel(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -36,12 +36,23 @@ def _forward_m(env: EnvBase) -> float:
     return math.nan if out is None else float(out[0])
 
 
+def _targets(env: EnvBase) -> float:
+    """Targets the (single-world) env's body reached since its reset (`loco.envs.vtgt`); NaN
+    when the task has no target field or its field has no targets (difficulty 0)."""
+    base = getattr(env, "base_env", env)
+    field = getattr(getattr(base, "task", None), "field", None)
+    if field is None or not getattr(field, "difficulty", 0):
+        return math.nan
+    return float(field.reached(np.array([0]))[0])
+
+
 def evaluate_episodes(env: EnvBase, policy: TensorDictModuleBase, episodes: int,
                       max_steps: int = 100_000, seed: int | None = None) -> list[dict[str, Any]]:
     """Run `episodes` deterministic episodes (after reseeding the env with `seed` when
     given); one row each: steps, seconds (steps x the task's control step; NaN when the env
     has none), return, whether it lasted to the step limit without a termination (a fall or
-    an early termination) and the metres walked forward (NaN when not measured)."""
+    an early termination), the metres walked forward and the targets reached (NaN when not
+    measured)."""
     if seed is not None:
         env.set_seed(int(seed))
     base = getattr(env, "base_env", env)
@@ -58,14 +69,15 @@ def evaluate_episodes(env: EnvBase, policy: TensorDictModuleBase, episodes: int,
                 "return": float(rollout["next", "reward"].sum()),
                 "lasted": bool(ended is None or not bool(ended.any())),
                 "distance_m": _forward_m(env),
+                "targets": _targets(env),
             })
     return rows
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, float]:
     """Mean/std/min/max of return, the mean length and the share of episodes that lasted
-    (e.g. the share that walked the whole episode); the mean seconds and distance when
-    measured."""
+    (e.g. the share that walked the whole episode); the mean seconds, distance and targets
+    reached when measured."""
     r = torch.tensor([row["return"] for row in rows])
     out = {
         "eval_return": float(r.mean()),
@@ -82,6 +94,9 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, float]:
     distances = [row["distance_m"] for row in rows if not math.isnan(row["distance_m"])]
     if distances:
         out["eval_distance"] = sum(distances) / len(distances)
+    targets = [row["targets"] for row in rows if not math.isnan(row.get("targets", math.nan))]
+    if targets:
+        out["eval_targets"] = sum(targets) / len(targets)
     return out
 
 

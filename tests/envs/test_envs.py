@@ -243,6 +243,32 @@ def test_target_field_difficulty_0_constant_and_new_target():
     assert 5.0 <= np.linalg.norm(f.p_sink[0] - first) <= 7.0
 
 
+def test_target_reach_m_counts_a_target_passed_within_it_and_draws_the_next():
+    f = VTgtField(2, difficulty=1, sink_r=(5.0, 5.0), rng=np.random.default_rng(0), reach_m=1.0)
+    f.reset(np.arange(2), np.zeros((2, 3)))
+    near = np.array([[4.2, 0.5, 0.0], [3.8, 0.5, 0.0]])  # 0.94 m and 1.30 m from [5, 0]
+    assert f.update(near, 0.01).tolist() == [True, False]  # one step within 1 m is enough
+    assert f.reached(np.arange(2)).tolist() == [1, 0]
+    assert f.p_sink[0] == pytest.approx([10.0, 0.0]) and f.p_sink[1] == pytest.approx([5, 0])
+    stay = VTgtField(1, difficulty=1, sink_r=(5.0, 5.0), rng=np.random.default_rng(0))
+    stay.reset(np.array([0]), np.zeros((1, 3)))
+    assert not stay.update(near[:1], 0.01)[0]  # L2M2019's rule: within 0.3 m for 2-4 s
+    with pytest.raises(ValueError, match="target_reach_m"):
+        VTgtField(1, reach_m=0.0)
+
+
+def test_evaluation_rows_count_the_targets_reached():
+    from torchrl.envs.utils import RandomPolicy
+
+    from loco.loop.evaluation import evaluate_episodes, summarise
+
+    env = make_env(env_cfg("walk", 1, target_reach_m=8.0), seed=0)
+    rows = evaluate_episodes(env, RandomPolicy(env.action_spec), episodes=2, max_steps=2)
+    assert [r["targets"] for r in rows] == [1.0, 1.0]  # 5 m off: the first step reaches it,
+    # the next (10 m off) is out of reach; each episode counts from its reset
+    assert summarise(rows)["eval_targets"] == 1.0
+
+
 def test_walk_footstep_accumulates_and_pays():
     task = build_task(env_cfg("walk", 2))
     base = MujocoBatchEnv(task, seed=0)

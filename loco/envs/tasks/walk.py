@@ -57,7 +57,8 @@ class WalkTask(Task):
         if fallen:  # every episode would end after its first step
             raise BodySpecError(fallen)
         self.field = VTgtField(n, int(cfg["difficulty"]), float(cfg["field_spacing"]),
-                               tuple(cfg["sink_r"]), rng=self.rng)
+                               tuple(cfg["sink_r"]), rng=self.rng,
+                               reach_m=cfg["target_reach_m"])
         self.pelvis_body, self.foot_l, self.foot_r, self.head_site = body_parts(m, cfg["parts"])
         ids = dict(zip(("pelvis", "foot_l", "foot_r", "head"),
                        (self.pelvis_body, self.foot_l, self.foot_r, self.head_site)))

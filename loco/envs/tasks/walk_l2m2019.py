@@ -56,7 +56,8 @@ class WalkL2M2019Task(WalkTask):
         steps = cfg.get("max_episode_steps")
         self.episode_steps = int(steps) if steps else (2500 if self.round2 else 1000)
         self.field = MapField(n, int(cfg["difficulty"]), float(cfg["field_spacing"]),
-                              tuple(cfg["sink_r"]), rng=self.rng)
+                              tuple(cfg["sink_r"]), rng=self.rng,
+                              reach_m=cfg["target_reach_m"])
         names = [f"{mus}_{side}" for side in ("r", "l") for mus in ACTION_MUSCLES]
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in names]
         missing = [a for a, i in zip(names, ids) if i < 0]
