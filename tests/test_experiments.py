@@ -157,7 +157,9 @@ ABLATION = {  # each arm against the agent's own config (assets/agents/walk3d_fr
     "walk3d_finetune": {"algo.pretrained": "the agent's modules", "total_frames": "the budget",
                         "algo.critic_warmup_frames": "critic-only updates first (new heads)",
                         "env.physics_threads": "a key added to the code since (default 1)",
-                        "env.target_reach_m": "a key added to the code since (default null)"},
+                        "env.target_reach_m": "a key added to the code since (default null)",
+                        "env.reference_init_blend_adapt.start": "the pacer begins at rest, "
+                        "where the agent's ended"},
 }
 ABLATION["walk3d_imu"] = ABLATION["walk3d_finetune"] | {
     f"env.reward.terms.imu_{a}": "the Eq. 10 term" for a in ("roll", "pitch", "yaw")}

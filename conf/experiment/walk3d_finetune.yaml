@@ -42,9 +42,13 @@ env:
   reference_init_phase: [0.0, 0.1]
   reference_init_vel_blend: false
   reference_init_vel_scale: [0.0, 1.0]
-  reference_init_blend_adapt: {paces: velocity, start: 0.5, target_m: 2.0, rate: 0.5,
+  reference_init_blend_adapt: {paces: velocity, start: 0.0, target_m: 2.0, rate: 0.5,
                                raise_below: 0.2, step: 0.05, window: 20, focus: 0.5,
                                judge_at: [0.0, 0.25]}
+    # the start speed's pacer begins at rest, where the agent's ended (its card keeps no
+    # curriculum state): begun at the stage's 0.5, training starts were at half the gait's
+    # speed or more, and both arms forgot walking from rest within 10k frames of the first
+    # actor updates (2 seeds each, experiments/README.md)
   reward:
     terms:
       imitation_speed: 2.0
