@@ -7,8 +7,8 @@ oscillates with the distance d to it (``v_amp_rng`` 0.8-1.8 m/s, random phase ph
 d > 1 m, and that value at 1 m times d within 1 m (d_sink = sink distance when it was
 drawn). When the agent stays within 0.3 m of the sink for a random 2-4 s, a new sink is
 drawn further along the path (difficulty 1, 2: without end; difficulty 3: 2 targets);
-with ``reach_m`` set, coming within ``reach_m`` of it is enough (not in osim-rl: a walker
-that passes its targets without stopping, issue 43's steering measure).
+with ``reach_m`` set, coming within ``reach_m`` of it is enough (not in osim-rl: it counts
+the targets of a walker that passes them without stopping).
 Sink draws: difficulty 1: th = 0 (straight ahead); 2: th in +-90 deg; 3: th in +-180 deg;
 r in ``sink_r`` (osim-rl: 5-7 m; paper 000 puts the difficulty-1 target at [5, 0]:
 the Walk task defaults to ``sink_r: [5, 5]``, `loco.envs.config.WalkConfig`).
