@@ -37,13 +37,11 @@ def _forward_m(env: EnvBase) -> float:
 
 
 def _targets(env: EnvBase) -> float:
-    """Targets the (single-world) env's body reached since its reset (`loco.envs.vtgt`); NaN
-    when the task has no target field or its field has no targets (difficulty 0)."""
-    base = getattr(env, "base_env", env)
-    field = getattr(getattr(base, "task", None), "field", None)
-    if field is None or not getattr(field, "difficulty", 0):
-        return math.nan
-    return float(field.reached(np.array([0]))[0])
+    """Targets the (single-world) env's body reached since its reset; NaN when the task has
+    none (non-walking tasks, difficulty 0, gym envs)."""
+    task = getattr(getattr(env, "base_env", env), "task", None)
+    out = None if task is None else task.episode_targets(np.array([0]))
+    return math.nan if out is None else float(out[0])
 
 
 def evaluate_episodes(env: EnvBase, policy: TensorDictModuleBase, episodes: int,

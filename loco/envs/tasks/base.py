@@ -96,6 +96,10 @@ class Task:
         walk tasks measure it, for ``env.assist.adapt.target_m``)."""
         return None
 
+    def episode_targets(self, idx: np.ndarray) -> np.ndarray | None:
+        """Targets worlds ``idx`` reached since their reset (None: the task has none)."""
+        return None
+
     def action_ids(self) -> np.ndarray:
         """The actuator index of each action slot (``action_actuators``, else the identity)."""
         if self.action_actuators is None:

@@ -176,6 +176,10 @@ class WalkTask(Task):
         """Pelvis forward (world x) displacement of worlds ``idx`` since their reset."""
         return self.pose(self.l2m.compute(sim.buf))[idx, 0] - self.x0[idx]
 
+    def episode_targets(self, idx: np.ndarray) -> np.ndarray | None:
+        """Targets worlds ``idx`` reached since their reset (None at difficulty 0)."""
+        return self.field.reached(idx) if self.field.difficulty else None
+
     def state(self, sim: BatchSim, action: np.ndarray) -> SimpleNamespace:
         q = self.l2m.compute(sim.buf)
         dt = self.control_dt
