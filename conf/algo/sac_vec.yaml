@@ -13,8 +13,8 @@ algo:
   lr_actor: 3.0e-5          # paper 000 section 3
   lr_critic: 1.0e-4
   lr_alpha: 3.0e-4          # 0 keeps the temperature where it starts (alpha_init, or the
-                            #   pretrained run's; session 23: a continuation's rising alpha
-                            #   unlearnt the gait)
+                            #   pretrained run's: a continuation's rising alpha unlearnt the
+                            #   gait)
   alpha_init: 1.0
   target_entropy: auto      # auto: -dim A (TorchRL); box: scaled to the action box (-37.2 for
                             #   22 excitations in [0, 1]); or a number
@@ -32,6 +32,9 @@ algo:
   init_std: null           # with it: the initial pre-squash std (null: the network's, ~1)
   pretrained: null          # run dir (its last.pt) or a checkpoint file: start from its
                             #   actor/critic, heads matched by term name
+  anchor_weight: null       # a number: + w KL(pi || pi_pretrained) in the actor's loss, which
+                            #   keeps a fine-tune near the actor it began from (not in paper
+                            #   000; loco/objectives/actor_anchor.py)
   # max_std: a number bounds the pre-squash std (not in paper 000; see loco/models/heads.py)
   actor: {hidden: 256, depth: 4, activation: elu, layer_norm: true, residual: true,
           max_std: null}

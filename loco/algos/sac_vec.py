@@ -31,6 +31,7 @@ from loco.loop.env_info import env_info
 from loco.loop.run import Run
 from loco.models.action_prior import initial_excitation, start_gaussian_at
 from loco.models.heads import q_critic, tanh_normal_actor
+from loco.objectives.actor_anchor import ActorAnchor
 from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
 from loco.objectives.widen_inputs import added_groups, widen_first_layers
@@ -110,7 +111,7 @@ def pretrained_file(source: str) -> Path:
 
 
 def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSACLoss,
-                    obs_groups: dict[str, int] | None = None) -> None:
+                    obs_groups: dict[str, int] | None = None, verbose: bool = True) -> None:
     """Start from another run's actor and critic (its last checkpoint or a named one),
     critic heads matched by term name; observation groups this run adds to the pretrained
     run's (``obs_groups``, read against its env_info.json; one block, anywhere) start at zero
@@ -135,10 +136,27 @@ def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSAC
         at, extra = added_groups(groups, obs_groups)
         actor_state = widen_first_layers(actor_state, own_actor, at, extra)
         loss_state = widen_first_layers(loss_state, loss.state_dict(), at, extra)
-        print(f"sac_vec: pretrained inputs widened by {extra} (new groups start at weight 0)")
+        if verbose:
+            print(f"sac_vec: pretrained inputs widened by {extra} (new groups start at weight 0)")
     modules["actor"].load_state_dict(actor_state)
     report = transfer_heads(loss, loss_state)
-    print(f"sac_vec: pretrained from {run_dir}: heads {report}")
+    if verbose:
+        print(f"sac_vec: pretrained from {run_dir}: heads {report}")
+
+
+def make_anchor(cfg: DictConfig, env, device) -> ActorAnchor | None:
+    """`algo.anchor_weight`'s anchor: a frozen copy of `algo.pretrained`'s actor as this run
+    builds it (so a resumed run anchors to the same actor, not to its own); None without."""
+    a = cfg.algo
+    if a.get("anchor_weight") is None:
+        return None
+    if not a.get("pretrained"):
+        raise ValueError("algo.anchor_weight keeps the actor near algo.pretrained's actor: "
+                         "set algo.pretrained too, or algo.anchor_weight=null")
+    ref = {k: m.to(device) for k, m in build(cfg, env).items()}
+    load_pretrained(a.pretrained, ref, make_loss(cfg, ref, env).to(device),
+                    env_info(env)["obs_groups"], verbose=False)
+    return ActorAnchor(ref["actor"], float(a.anchor_weight))
 
 
 def train(cfg: DictConfig, run: Run) -> None:
@@ -156,10 +174,11 @@ def train(cfg: DictConfig, run: Run) -> None:
     loss = make_loss(cfg, modules, env).to(run.device)
     pretrained = a.get("pretrained") and not run.restores_modules  # (a resume has them)
     groups = env_info(env)["obs_groups"] if pretrained else None
+    anchor = make_anchor(cfg, env, run.device)
     env.close()
     if pretrained:
         load_pretrained(a.pretrained, modules, loss, groups)
-    fit(cfg, run, modules, loss)
+    fit(cfg, run, modules, loss, anchor=anchor)
 
 
 def replay_keys(loss: VectorSACLoss) -> list:
@@ -182,8 +201,10 @@ def make_optimisers(cfg: DictConfig, loss: VectorSACLoss) -> dict[str, torch.opt
 
 
 def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSACLoss,
-        extra_modules: dict[str, nn.Module] | None = None) -> None:
-    """The SAC loop: collect, segment/extend, sample, loss, step, targets, priorities, log."""
+        extra_modules: dict[str, nn.Module] | None = None,
+        anchor: ActorAnchor | None = None) -> None:
+    """The SAC loop: collect, segment/extend, sample, loss, step, targets, priorities, log;
+    with `anchor`, its KL term joins the actor's loss (`loco.objectives.actor_anchor`)."""
     a = cfg.algo
     target = SoftUpdate(loss, tau=float(a.tau))
     optims = make_optimisers(cfg, loss)
@@ -210,6 +231,10 @@ def fit(cfg: DictConfig, run: Run, modules: dict[str, nn.Module], loss: VectorSA
                     buffer.anneal(run.updates + len(logs))
                 sample = buffer.sample()
                 loss_td = loss(sample)
+                if anchor is not None:
+                    kl = anchor.kl(loss, sample)
+                    loss_td.set("loss_actor", loss_td.get("loss_actor") + anchor.weight * kl)
+                    loss_td.set("anchor_kl", kl.detach())
                 if run.frames - run.stage_start < warmup:  # critic-only: actor and alpha stay
                     optimiser_step(loss_td.exclude("loss_actor", "loss_alpha"),
                                    [optims["critic"]], run)
