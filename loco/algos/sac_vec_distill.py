@@ -140,6 +140,9 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
 
 
 def train(cfg: DictConfig, run: Run) -> None:
+    if cfg.algo.get("anchor_weight") is not None:
+        raise ValueError("algo.anchor_weight is sac_vec's (a fine-tune kept near "
+                         "algo.pretrained); sac_vec_distill does not read it: set it to null")
     env = run.make_env()
     modules = {k: m.to(run.device) for k, m in build(cfg, env).items()}
     loss = sac_vec.make_loss(cfg, modules, env).to(run.device)

@@ -69,3 +69,11 @@ def test_a_fine_tune_logs_its_anchor_and_a_resume_anchors_to_the_pretrained_acto
     assert all(torch.equal(v, ref[k]) for k, v in anchor.anchor.state_dict().items())
     moved = tuned.modules["actor"].state_dict()
     assert any(not torch.equal(v, moved[k]) for k, v in anchor.anchor.state_dict().items())
+
+
+def test_distillation_refuses_an_anchor_it_would_not_use(tmp_path):
+    from loco.algos import sac_vec_distill
+
+    cfg = make_cfg("+algo=sac_vec_distill", "algo.teacher=nowhere", "algo.anchor_weight=1.0")
+    with pytest.raises(ValueError, match="anchor_weight"):
+        sac_vec_distill.train(cfg, run=None)
