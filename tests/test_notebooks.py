@@ -157,6 +157,9 @@ def test_rollout_of_a_real_checkpoint_is_deterministic(walks, sweep, tmp_path):
     for key in ("joints", "ground_xy", "imu_rpy", "grf", "action"):
         assert np.isfinite(r.episode(key)).all(), key
     assert np.abs(r.episode("ground_xy")[0]).max() < 0.05, "starts at the origin"
+    # difficulty 1: the target 5 m straight ahead (sink_r), none reached in 1.2 s
+    np.testing.assert_allclose(r.episode("target_xy"), np.tile([5.0, 0.0], (n, 1)), atol=0.05)
+    assert (r.episode("targets") == 0).all()
     again = record_rollout(walks / "imu", name="again", max_steps=120)
     np.testing.assert_array_equal(load_rollout(again).episode("qpos"), r.episode("qpos"))
     mid = load_rollout(record_rollout(walks / "imu", name="mid", max_steps=5,

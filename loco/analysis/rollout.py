@@ -9,7 +9,9 @@ figures that need more than the actions (paper 000 Fig. 7-8: pelvis path and IMU
 (excitations), ``joints`` (the body's joint angles, rad), ``pelvis_xyz`` (world),
 ``ground_xy`` (pelvis in the ground plane: forward, left; m), ``imu_rpy`` (pelvis IMU
 roll/pitch/yaw as the walk task reads it, rad), ``grf`` (vertical ground reaction force
-of the right and left foot / body weight), ``reward``; the body quantities are computed
+of the right and left foot / body weight), ``reward``, and on a Walk task with targets
+(difficulty >= 1) ``target_xy`` (the current target, forward/left like ``ground_xy``) and
+``targets`` (targets reached so far; both NaN without targets); the body quantities are computed
 at the recorded state (``mj_forward`` on qpos, qvel, act); arrays are [episodes, steps, ...]
 padded with NaN after each episode's ``lengths``. Names and ``dt`` are stored alongside.
 """
@@ -26,7 +28,7 @@ from loco.analysis.runs import RunFolderError, is_run
 PathLike = str | Path
 CONTACT = 0.05  # vertical GRF / body weight that counts as foot contact (osim-rl)
 ARRAYS = ("qpos", "qvel", "action", "joints", "pelvis_xyz", "ground_xy", "imu_rpy", "grf",
-          "reward")
+          "reward", "target_xy", "targets")
 HOW = ("record one with loco.analysis.rollout.record_rollout(run_dir) "
        "(or `python -m loco.evaluate run=<dir> video=true`)")
 
@@ -188,6 +190,8 @@ def record_rollout(run: PathLike, name: str = "rollout", episodes: int = 1,
             "walk_imu, walk_planar, stand or amputee_walk.")
     probe = BodyProbe(base.task)
     sim = base.sim
+    field = getattr(base.task, "field", None)
+    steering = field is not None and bool(field.difficulty)
     limit = int(max_steps or loaded.cfg.env.get("max_episode_steps") or 1000)
     episodes_out: list[dict[str, list[np.ndarray]]] = []
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
@@ -204,6 +208,9 @@ def record_rollout(run: PathLike, name: str = "rollout", episodes: int = 1,
                 rec["reward"].append(td["next", "reward"].reshape(-1)[:1].cpu().numpy())
                 for k, v in probe.read(qpos, qvel, act).items():
                     rec[k].append(v)
+                rec["target_xy"].append(field.p_sink[0].copy() if steering
+                                        else np.full(2, np.nan))
+                rec["targets"].append(np.array([field.reached([0])[0] if steering else np.nan]))
                 if bool(td["next", "done"].any()):
                     break
                 td = step_mdp(td)
@@ -218,6 +225,7 @@ def record_rollout(run: PathLike, name: str = "rollout", episodes: int = 1,
             out[i, : len(r[k])] = np.stack(r[k])
         arrays[k] = out
     arrays["reward"] = arrays["reward"][..., 0]
+    arrays["targets"] = arrays["targets"][..., 0]
     import mujoco
 
     m = probe.model
