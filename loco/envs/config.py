@@ -90,6 +90,26 @@ class StartCurriculumConfig:
 
 
 @dataclass
+class HeadingCurriculumConfig:
+    """Self-paced widening of the targets' heading range (`loco.envs.tasks.heading_curriculum`)."""
+
+    start: float = 0.0
+    """fraction of the difficulty's heading range drawn from at first (0: straight ahead)."""
+    target: float = 0.9
+    """an episode passes when its mean cos(travel direction, direction to the target) does."""
+    rate: float = 0.5
+    """fraction of a window that must pass to widen the range by step."""
+    raise_below: float | None = None
+    """a window's fraction under this narrows the range by step again (null: never)."""
+    step: float = 0.1
+    """how far the range's fraction moves per judged window."""
+    window: int = 20
+    """finished episodes per judgement."""
+    min_speed: float = 0.3
+    """m/s: steps slower than this (or with the pelvis below the upright gate) are not judged."""
+
+
+@dataclass
 class ImitationConfig:
     """Tracking of the reference gait cycle (paper 002 Eq. 3.3; `GaitTracker`)."""
 
@@ -217,6 +237,9 @@ class WalkConfig(StartConfig, TaskConfig):
     target_reach_m: float | None = None
     """m: a target counts as reached (and the next is drawn) once the pelvis comes this near;
     null: L2M2019's rule, staying within 0.3 m of it for 2-4 s."""
+    target_heading_adapt: Any = field(default=None, metadata={"piece": HeadingCurriculumConfig})
+    """widen the targets' heading range from straight ahead as the walker follows them
+    (HeadingCurriculumConfig; difficulty 2 or 3; null: the difficulty's whole range)."""
     field_spacing: float = 0.5
     """m between the 11 x 11 observed target-field points (osim-rl's code: 1.0)."""
     parts: dict[str, str] = field(default_factory=lambda: {
@@ -447,7 +470,7 @@ def field_docs(schema: type) -> dict[str, str]:
 def markdown() -> str:
     """docs/config.md: every env key of every task, with its default and meaning."""
     pieces = [TaskConfig, StartConfig, ImitationConfig, RewardConfig, AssistConfig,
-              AssistAdaptConfig, StartCurriculumConfig]
+              AssistAdaptConfig, StartCurriculumConfig, HeadingCurriculumConfig]
     lines = ["# Env config keys", "",
              "Generated from `loco/envs/config.py` by `python -m loco.envs.config > "
              "docs/config.md`; `python -m loco.train +algo=... env=<name> --cfg job` prints "

@@ -146,7 +146,8 @@ def curricula_state(extra: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 
 # Env config keys that pace training (dropped for evaluations, which measure at fixed
 # settings) and that need an in-process env for the loop to track them.
-TRAINING_ONLY = (("assist", "adapt"), ("assist", "draw"), ("reference_init_blend_adapt",))
+TRAINING_ONLY = (("assist", "adapt"), ("assist", "draw"), ("reference_init_blend_adapt",),
+                 ("target_heading_adapt",))
 
 
 def paced_keys(env_cfg: Mapping[str, Any]) -> list[str]:

@@ -59,6 +59,7 @@ class VTgtField:
         self.t0_target = np.zeros(n)
         self.t_target = np.zeros(n)
         self.i_target = np.ones(n)
+        self.heading_scale = 1.0  # headings drawn from this share of the difficulty's range
         g = (np.arange(11) - 5) * spacing
         gx, gy = np.meshgrid(g, g, indexing="ij")  # [11, 11]; gx = forward offsets
         self.grid = np.stack([gx.ravel(), gy.ravel()]).astype(np.float32)  # [2, 121]
@@ -66,7 +67,8 @@ class VTgtField:
     # ---- creation ------------------------------------------------------------------------
     def _draw(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = TH_RANGE.get(self.difficulty, (0.0, 0.0))
-        return self.rng.uniform(*self.sink_r, k), self.rng.uniform(lo, hi, k)
+        scale = self.heading_scale  # a heading curriculum's share of the range
+        return self.rng.uniform(*self.sink_r, k), self.rng.uniform(lo, hi, k) * scale
 
     def _new_sink(self, idx: np.ndarray, pose: np.ndarray, r: np.ndarray) -> None:
         th = self.path_th[idx]

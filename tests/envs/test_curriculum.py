@@ -73,7 +73,8 @@ def test_every_env_key_has_one_documented_default_and_docs_config_md_is_current(
 
     for schema in [*config.SCHEMAS.values(), config.StartConfig, config.ImitationConfig,
                    config.AssistConfig, config.AssistAdaptConfig,
-                   config.StartCurriculumConfig, config.RewardConfig]:
+                   config.StartCurriculumConfig, config.HeadingCurriculumConfig,
+                   config.RewardConfig]:
         docs = config.field_docs(schema)
         assert not [f.name for f in fields(schema) if f.name not in docs], schema.__name__
     assert (ROOT / "docs" / "config.md").read_text() == config.markdown()

@@ -1309,3 +1309,39 @@ def test_a_body_without_the_parts_the_walk_task_reads_names_the_key_and_the_choi
     with pytest.raises(BodySpecError, match=r"no site 'nohead' \(env.parts.head\); set "
                                             r"env.parts to names of its bodies \[.*'pelvis'"):
         build_task(cfg)
+
+
+def test_heading_curriculum_widens_the_targets_heading_as_episodes_follow_them():
+    """env.target_heading_adapt at difficulty 2: the first targets lie straight ahead (share
+    0 of +-90 deg); each window of finished episodes that follow their target (mean cos of
+    travel vs target direction >= target) widens the share by step, up to the whole range,
+    and one that does not leaves it; the share resumes from a state dict, evaluations drop
+    the key, and difficulty 1 (no headings to widen) is refused naming the key."""
+    from loco.envs.curriculum import for_evaluation, paced_keys
+
+    def env_with(target):
+        adapt = {"start": 0.0, "target": target, "step": 0.5, "window": 2}
+        return make_loco_env(env_cfg("walk", 8, difficulty=2, max_episode_steps=3,
+                                     target_heading_adapt=adapt), seed=0)
+
+    zero = lambda env: (lambda td: td.set("action", torch.zeros(env.action_spec.shape)))  # noqa: E731
+    env = env_with(-2.0)  # every episode passes
+    env.reset()
+    field, cur = env.task.field, env.task.curricula["heading"]
+    assert field.heading_scale == 0.0 and np.allclose(field.path_th, 0.0)
+    env.rollout(7, zero(env), break_when_any_done=False)  # 16 ended episodes: 8 windows
+    assert cur.scale == 1.0 and field.heading_scale == 1.0
+    assert cur.metrics() == {"heading_scale": 1.0} and not np.allclose(field.path_th, 0.0)
+    assert np.abs(field.path_th).max() <= np.pi / 2
+    still = env_with(0.5)  # standing still: no step is judged, the mean cos is 0 < 0.5
+    still.reset()
+    still.rollout(7, zero(still), break_when_any_done=False)
+    assert still.task.curricula["heading"].scale == 0.0
+    assert np.allclose(still.task.field.path_th, 0.0)
+    still.task.curricula["heading"].load_state_dict(cur.state_dict())
+    assert still.task.field.heading_scale == 1.0
+    cfg = env_cfg("walk", 2, difficulty=2, target_heading_adapt={"start": 0.0})
+    assert paced_keys(cfg) == ["env.target_heading_adapt"]
+    assert "target_heading_adapt" not in for_evaluation(cfg)
+    with pytest.raises(ValueError, match="env.difficulty=2"):
+        make_loco_env(env_cfg("walk", 1, target_heading_adapt={"start": 0.0}), seed=0)

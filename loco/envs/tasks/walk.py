@@ -124,10 +124,13 @@ class WalkTask(Task):
 
     @property
     def curricula(self) -> dict[str, Any]:
-        """The assist's and the start scale's self-paced schedules (`loco.envs.curriculum`)."""
+        """The assist's, the start scale's and the pieces' self-paced schedules
+        (`loco.envs.curriculum`)."""
         out = super().curricula
         if self.ref_start.curriculum is not None:
             out["start"] = self.ref_start.curriculum
+        for piece in self.pieces:
+            out |= piece.curricula
         return out
 
     @staticmethod

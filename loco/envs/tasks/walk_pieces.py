@@ -20,6 +20,7 @@ import numpy as np
 from loco.data.cycle import interp_phase
 from loco.envs.tasks.gait_reference import pelvis_cycle
 from loco.envs.tasks.gait_tracker import GaitTracker
+from loco.envs.tasks.heading_curriculum import heading_curriculum
 from loco.envs.tasks.imu import load_imu_reference
 from loco.envs.tasks.stand import leg_joint_angles, posture
 
@@ -57,6 +58,11 @@ class Piece:
 
     def ended(self, s: Any) -> np.ndarray | None:
         return None
+
+    @property
+    def curricula(self) -> dict[str, Any]:
+        """What this piece paces, by name (`loco.envs.curriculum`)."""
+        return {}
 
 
 class BodyPoints(Piece):
@@ -243,8 +249,44 @@ class TargetHere(Piece):
 
 
 # In order: later pieces read earlier ones' outputs (SpeedTerm the clock's onset_w).
+class HeadingPacer(Piece):
+    """Each episode's mean cos(travel direction, direction to the target) over its upright
+    steps faster than ``min_speed``, fed at its end to the heading curriculum
+    (`loco.envs.tasks.heading_curriculum`, ``env.target_heading_adapt``)."""
+
+    def __init__(self, task):
+        super().__init__(task)
+        self.curriculum = heading_curriculum(task.cfg, task.field)
+        self.cos_sum, self.moving = np.zeros(task.n), np.zeros(task.n)
+        self.steps = np.zeros(task.n, int)
+
+    @staticmethod
+    def wanted(cfg, terms):
+        return cfg.get("target_heading_adapt") is not None
+
+    @property
+    def curricula(self):
+        return {"heading": self.curriculum}
+
+    def reset(self, sim, idx, q):
+        idx = np.asarray(idx, int)
+        ended = idx[self.steps[idx] > 0]  # (a world's first reset ends no episode)
+        if len(ended):
+            self.curriculum.episodes_ended(self.cos_sum[ended]
+                                           / np.maximum(self.moving[ended], 1.0))
+        self.cos_sum[idx], self.moving[idx], self.steps[idx] = 0.0, 0.0, 0
+
+    def commit(self, s):
+        speed = np.linalg.norm(s.v_body, axis=1)
+        moving = (speed > self.curriculum.min_speed) & s.upright
+        cos = np.einsum("ni,ni->n", s.v_body, heading(s.v_tgt)) / np.maximum(speed, 1e-9)
+        self.cos_sum += np.where(moving, cos, 0.0)
+        self.moving += moving
+        self.steps += 1
+
+
 PIECES: tuple[type[Piece], ...] = (BodyPoints, Posture, Stepping, GaitClock, SpeedTerm,
-                                   ProgressTerm, ImuTarget, TargetHere)
+                                   ProgressTerm, ImuTarget, TargetHere, HeadingPacer)
 
 
 def body_parts(model: mujoco.MjModel, parts: Mapping[str, str]) -> tuple[int, int, int, int]:
