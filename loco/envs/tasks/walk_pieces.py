@@ -248,7 +248,6 @@ class TargetHere(Piece):
         return {"v_tgt_here": (2, lambda s: s.v_tgt_field[:, :, 5, 5])}
 
 
-# In order: later pieces read earlier ones' outputs (SpeedTerm the clock's onset_w).
 class HeadingPacer(Piece):
     """Each episode's mean cos(travel direction, direction to the target) over its upright
     steps faster than ``min_speed``, fed at its end to the heading curriculum
@@ -285,6 +284,7 @@ class HeadingPacer(Piece):
         self.steps += 1
 
 
+# In order: later pieces read earlier ones' outputs (SpeedTerm the clock's onset_w).
 PIECES: tuple[type[Piece], ...] = (BodyPoints, Posture, Stepping, GaitClock, SpeedTerm,
                                    ProgressTerm, ImuTarget, TargetHere, HeadingPacer)
 
