@@ -159,6 +159,8 @@ ABLATION = {  # each arm against the agent's own config (assets/agents/walk3d_fr
                         "env.physics_threads": "a key added to the code since (default 1)",
                         "env.target_reach_m": "a key added to the code since (default null)",
                         "algo.anchor_weight": "a key added to the code since (default null)",
+                        "env.target_heading_adapt": "a key added to the code since "
+                        "(default null)",
                         "env.reference_init_blend_adapt.start": "the pacer begins at rest, "
                         "where the agent's ended"},
 }
@@ -179,7 +181,8 @@ def test_the_imu_ablation_arms_are_the_walkers_last_stage_from_the_agent():
                 if agent.get(k, "<missing>") != ours.get(k, "<missing>")} == set(listed), name
         assert cfg.algo.pretrained == "agent:walk3d_from_rest"
         assert {k for k in set(last) | set(ours) if last.get(k) != ours.get(k)} == (
-            set(listed) - {"env.physics_threads", "env.target_reach_m", "algo.anchor_weight"}
+            set(listed) - {"env.physics_threads", "env.target_reach_m", "algo.anchor_weight",
+                           "env.target_heading_adapt"}
             | {"stages", "eval_env.init_noise", "eval_env.reference_init"}), name
 
 
