@@ -34,7 +34,7 @@ from loco.models.heads import q_critic, tanh_normal_actor
 from loco.objectives.actor_anchor import ActorAnchor
 from loco.objectives.head_transfer import transfer_heads
 from loco.objectives.sac_vec import VectorSACLoss
-from loco.objectives.widen_inputs import added_groups, widen_first_layers
+from loco.objectives.widen_inputs import kept_columns, widen_first_layers
 
 
 def reward_terms(env, vector: bool = True) -> tuple[list[str], list[float], str]:
@@ -114,7 +114,7 @@ def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSAC
                     obs_groups: dict[str, int] | None = None, verbose: bool = True) -> None:
     """Start from another run's actor and critic (its last checkpoint or a named one),
     critic heads matched by term name; observation groups this run adds to the pretrained
-    run's (``obs_groups``, read against its env_info.json; one block, anywhere) start at zero
+    run's (``obs_groups``, read against its env_info.json; anywhere) start at zero
     weight."""
     path = pretrained_file(run_dir)
     payload = load_file(path)
@@ -133,11 +133,12 @@ def load_pretrained(run_dir: str, modules: dict[str, nn.Module], loss: VectorSAC
             raise ValueError(f"algo.pretrained={run_dir}: its actor's layers differ from this "
                              f"run's and {info} (its observation groups) is missing, so the "
                              "difference cannot be matched; pretrain with the same env settings")
-        at, extra = added_groups(groups, obs_groups)
-        actor_state = widen_first_layers(actor_state, own_actor, at, extra)
-        loss_state = widen_first_layers(loss_state, loss.state_dict(), at, extra)
+        cols, width = kept_columns(groups, obs_groups), sum(obs_groups.values())
+        actor_state = widen_first_layers(actor_state, own_actor, cols, width)
+        loss_state = widen_first_layers(loss_state, loss.state_dict(), cols, width)
         if verbose:
-            print(f"sac_vec: pretrained inputs widened by {extra} (new groups start at weight 0)")
+            print(f"sac_vec: pretrained inputs widened by {width - len(cols)} (new groups "
+                  "start at weight 0)")
     modules["actor"].load_state_dict(actor_state)
     report = transfer_heads(loss, loss_state)
     if verbose:

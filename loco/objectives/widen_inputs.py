@@ -1,8 +1,8 @@
 """Start a pretrained actor and critic on a wider observation (new groups added).
 
 A run whose observation adds groups to the pretrained run's (e.g. ``env.observe_target``
-appended, or the target field a field-blind teacher left out, back in its place) gets the
-old first-layer weights with zero columns for the new inputs, so the loaded policy and
+appended, the target field a field-blind teacher left out back in its place, or both) gets
+the old first-layer weights with zero columns for the new inputs, so the loaded policy and
 critic compute what they did until training makes use of the new inputs (the critic's
 input is the observation then the action: the columns go inside the observation's part).
 """
@@ -32,12 +32,31 @@ def added_groups(old: Mapping[str, int], new: Mapping[str, int]) -> tuple[int, i
     return sum(new[g] for g in names[:added[0]]), sum(new[names[i]] for i in added)
 
 
+def kept_columns(old: Mapping[str, int], new: Mapping[str, int]) -> list[int]:
+    """The column in the new observation of each column of the old one: ``new`` must hold
+    ``old``'s groups (same order and sizes) with any groups added anywhere, in any number
+    of places; otherwise an error naming both."""
+    kept = [g for g in new if g in old]
+    if kept != list(old) or any(new[g] != old[g] for g in kept):
+        raise ValueError(f"pretrained run observed groups {dict(old)}, this run {dict(new)}: "
+                         "a pretrained actor/critic can only take its own groups (same order "
+                         "and sizes) with groups added; match the env's observation settings")
+    start, cols = 0, []
+    for g, width in new.items():
+        if g in old:
+            cols.extend(range(start, start + width))
+        start += width
+    return cols
+
+
 def widen_first_layers(state: Mapping[str, torch.Tensor], own: Mapping[str, torch.Tensor],
-                       at: int, extra: int) -> dict[str, torch.Tensor]:
-    """``state`` with each weight that is ``extra`` columns narrower than ``own``'s (the last
-    dim; twin critics stack theirs, [2, out, in]) given zero columns at ``at`` (where the
-    added groups start); everything else unchanged."""
+                       cols: list[int], width: int) -> dict[str, torch.Tensor]:
+    """``state`` with each weight that is narrower than ``own``'s by the added inputs (the
+    last dim; twin critics stack theirs, [2, out, in]) spread over the new observation of
+    ``width`` values: old column j to ``cols[j]``, the critic's action columns after the
+    observation, zeros for the added groups; everything else unchanged."""
     out = dict(state)
+    extra = width - len(cols)
     if extra == 0:
         return out
     for key, value in state.items():
@@ -45,7 +64,8 @@ def widen_first_layers(state: Mapping[str, torch.Tensor], own: Mapping[str, torc
         if (torch.is_tensor(value) and torch.is_tensor(mine) and value.dim() == mine.dim() >= 2
                 and mine.shape[:-1] == value.shape[:-1]
                 and mine.shape[-1] - value.shape[-1] == extra):
+            to = list(cols) + list(range(width, mine.shape[-1]))  # then the action's columns
             wide = torch.zeros_like(mine)
-            wide[..., :at], wide[..., at + extra:] = value[..., :at], value[..., at:]
+            wide[..., to] = value
             out[key] = wide
     return out

@@ -471,28 +471,35 @@ def sac_vec_batch(td: TensorDict) -> TensorDict:
 
 def test_widen_first_layers_inserts_zero_columns_between_observation_and_action():
     """Added observation groups get zero input weights where they sit in the observation
-    (before the critic's action columns); a reordered observation or two added blocks are
-    refused."""
-    from loco.objectives.widen_inputs import added_groups, widen_first_layers
+    (one block or several, before the critic's action columns); a reordered or resized
+    observation is refused. The distiller's one-block slot is `added_groups`."""
+    from loco.objectives.widen_inputs import added_groups, kept_columns, widen_first_layers
 
     assert added_groups({"a": 3, "b": 2}, {"a": 3, "b": 2, "c": 4}) == (5, 4)
     assert added_groups({"a": 3, "b": 2}, {"a": 3, "c": 4, "d": 1, "b": 2}) == (3, 5)
     assert added_groups({"a": 3, "b": 2}, {"a": 3, "b": 2}) == (5, 0)
-    for bad in ({"b": 2, "a": 3, "c": 4}, {"c": 1, "a": 3, "d": 1, "b": 2}, {"a": 4, "b": 2}):
-        with pytest.raises(ValueError, match="one block of groups added"):
-            added_groups({"a": 3, "b": 2}, bad)
+    with pytest.raises(ValueError, match="one block of groups added"):
+        added_groups({"a": 3, "b": 2}, {"c": 1, "a": 3, "d": 1, "b": 2})
+    assert kept_columns({"a": 3, "b": 2}, {"a": 3, "b": 2}) == [0, 1, 2, 3, 4]
+    assert kept_columns({"a": 3, "b": 2}, {"c": 1, "a": 3, "d": 2, "b": 2}) == [1, 2, 3, 6, 7]
+    for bad in ({"b": 2, "a": 3, "c": 4}, {"a": 4, "b": 2}, {"a": 3}):
+        with pytest.raises(ValueError, match="with groups added"):
+            kept_columns({"a": 3, "b": 2}, bad)
+    # a critic's first layer: observation a (3), b (2), then 2 action columns; c (1) is
+    # added before a and d (2) between a and b
     old = {"w": torch.arange(14.0).reshape(2, 7), "b": torch.ones(2), "h": torch.ones(4, 4)}
-    own = {"w": torch.full((2, 9), 7.0), "b": torch.zeros(2), "h": torch.zeros(4, 4)}
-    out = widen_first_layers(old, own, at=5, extra=2)
-    torch.testing.assert_close(out["w"][:, :5], old["w"][:, :5])
-    assert out["w"][:, 5:7].abs().sum() == 0
-    torch.testing.assert_close(out["w"][:, 7:], old["w"][:, 5:])
+    own = {"w": torch.full((2, 10), 7.0), "b": torch.zeros(2), "h": torch.zeros(4, 4)}
+    cols = kept_columns({"a": 3, "b": 2}, {"c": 1, "a": 3, "d": 2, "b": 2})
+    out = widen_first_layers(old, own, cols, width=8)
+    torch.testing.assert_close(out["w"][:, [1, 2, 3, 6, 7, 8, 9]], old["w"])
+    assert out["w"][:, [0, 4, 5]].abs().sum() == 0
     assert out["b"] is old["b"] and out["h"] is old["h"]
 
 
 def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
-    """A walker pretrained without `v_tgt_here` loads into a run that observes it: the policy
-    and the critic compute the same as before whatever the new inputs hold."""
+    """A walker pretrained without `v_tgt_here` loads into a run that observes it (and into
+    one that observes the field too, two added blocks): the policy and the critic compute
+    the same as before whatever the new inputs hold."""
     from conftest import make_cfg, train_in_process
     from tensordict import TensorDict
 
@@ -528,6 +535,21 @@ def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
                         {"observation": x, "action": act}, [5]))["state_action_value"]
         for i in range(2):
             torch.testing.assert_close(q["new", i], q["ref", i])
+    # two blocks added (the field inside, the target at the end): the same actor as before
+    both = make_cfg(*args, "env.obs_exclude=[]", "env.observe_target=true",
+                    f"algo.pretrained={tmp_path / 'a'}")
+    env = make_env(both.env)
+    groups2 = env_info(env)["obs_groups"]
+    assert list(groups2)[-2:] == ["v_tgt", "v_tgt_here"]
+    mods2 = sac_vec.build(both, env)
+    env.close()
+    sac_vec.load_pretrained(both.algo.pretrained, mods2, sac_vec.make_loss(both, mods2, env),
+                            groups2, verbose=False)
+    obs2 = torch.randn(5, sum(groups2.values()))
+    with torch.no_grad():
+        torch.testing.assert_close(
+            mods2["actor"](TensorDict({"observation": obs2}, [5]))["loc"],
+            first.modules["actor"](TensorDict({"observation": obs2[:, :97]}, [5]))["loc"])
     # the other way round (a group the pretrained run had is gone): refused, naming both
     train_in_process(make_cfg(*args, "env.observe_target=true", "total_frames=100"),
                      tmp_path / "b")
@@ -536,5 +558,5 @@ def test_pretrained_walker_takes_the_target_group_at_zero_weight(tmp_path):
     groups, modules = env_info(env)["obs_groups"], sac_vec.build(wrong, env)
     loss = sac_vec.make_loss(wrong, modules, env)
     env.close()
-    with pytest.raises(ValueError, match="one block of groups added"):
+    with pytest.raises(ValueError, match="with groups added"):
         sac_vec.load_pretrained(wrong.algo.pretrained, modules, loss, groups)
