@@ -19,7 +19,9 @@ PLUS = {"imitation", "curriculum", "assist"}  # off by default: added with +
 @pytest.mark.parametrize("preset", PRESETS)
 def test_each_preset_composes_and_builds(preset):
     group = preset.split("=")[0]
-    extra = ["env/start=push"] if group == "curriculum" else []  # a curriculum needs ranges
+    # a start curriculum needs start ranges, the heading curriculum targets at headings
+    extra = ({"curriculum=heading_to_full": ["env.difficulty=2"]}.get(preset, ["env/start=push"])
+             if group == "curriculum" else [])
     over = f"{'+' if group in PLUS else ''}env/{preset}"
     task = {"reward=amputee_imitation": "amputee_walk",  # the task whose state has its terms
             "reward=l2m2019_osim": "walk_l2m2019"}.get(preset, "walk")
