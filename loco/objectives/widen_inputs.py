@@ -18,15 +18,12 @@ def added_groups(old: Mapping[str, int], new: Mapping[str, int]) -> tuple[int, i
     """(offset, width) in the new observation of the groups ``new`` adds to ``old``: ``new``
     must be ``old`` (same groups, order and sizes) with one contiguous block of groups added
     anywhere; otherwise an error naming both."""
+    kept_columns(old, new)  # the same groups, order and sizes
     names = list(new)
     added = [i for i, g in enumerate(names) if g not in old]
-    kept = [g for g in names if g in old]
-    if (kept != list(old) or any(new[g] != old[g] for g in kept)
-            or (added and added != list(range(added[0], added[-1] + 1)))):
+    if added and added != list(range(added[0], added[-1] + 1)):
         raise ValueError(f"pretrained run observed groups {dict(old)}, this run {dict(new)}: "
-                         "a pretrained actor/critic can only take its own groups (same order "
-                         "and sizes) with one block of groups added; match the env's "
-                         "observation settings")
+                         "the groups added must be one block of groups added in one place")
     if not added:
         return sum(old.values()), 0
     return sum(new[g] for g in names[:added[0]]), sum(new[names[i]] for i in added)

@@ -278,7 +278,7 @@ class HeadingPacer(Piece):
     def commit(self, s):
         speed = np.linalg.norm(s.v_body, axis=1)
         moving = (speed > self.curriculum.min_speed) & s.upright
-        cos = np.einsum("ni,ni->n", s.v_body, heading(s.v_tgt)) / np.maximum(speed, 1e-9)
+        cos = s.v_fwd / np.maximum(speed, 1e-9)  # v_fwd: the speed toward the target
         self.cos_sum += np.where(moving, cos, 0.0)
         self.moving += moving
         self.steps += 1
