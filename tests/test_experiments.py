@@ -219,6 +219,15 @@ def test_the_student_is_the_walkers_setting_with_the_field_and_a_teacher():
     assert student["algo.teacher"] == "agent:walk3d_from_rest" and student["env.obs_exclude"] == []
 
 
+def test_the_dagger_student_is_the_student_with_dagger_rounds():
+    """walk3d_student_dagger is walk3d_student with DAgger rounds after Eq. 17."""
+    base, dagger = (flatten(make_cfg(f"+experiment={n}"))
+                    for n in ("walk3d_student", "walk3d_student_dagger"))
+    assert {k for k in set(base) | set(dagger) if base.get(k) != dagger.get(k)} == {
+        "algo.dagger_rounds", "algo.dagger_frames", "algo.dagger_updates"}
+    assert dagger["algo.dagger_rounds"] > 0
+
+
 def test_the_steering_run_is_the_walkers_setting_at_difficulty_2_with_the_field():
     """walk3d_steer trains the agent on in walk3d_finetune's setting but for the observed
     field, the targets at +-90 deg reached within 1 m, Eq. 13's term and its budget."""

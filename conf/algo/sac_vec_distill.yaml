@@ -18,5 +18,10 @@ algo:
   distill_batch: 128        # paper 000: batch 128, lr 1e-4, hidden 1024
   distill_lr: 1.0e-4
   noise_std: 0.1            # v ~ N(0, noise_std) in place of the field during distillation
+  dagger_rounds: 0          # DAgger rounds after Eq. 17 (not in paper 000): the student acts
+                            #   in its eval_env setting and the teacher labels its states
+  dagger_frames: 10000      # student frames per DAgger round (aggregated over the rounds)
+  dagger_updates: 5000      # updates per round; each batch: distill_batch teacher states +
+                            #   distill_batch visited states
   actor: {hidden: 1024, depth: 4, activation: elu, layer_norm: true, residual: true}
   critic: {hidden: 1024, depth: 4, activation: relu, layer_norm: true, residual: true}

@@ -10,6 +10,13 @@ agent keeps modules only), `algo.teacher_frames` frames of its own stochastic ro
 the setting it was evaluated in (its `eval_env`). The field goes where the student's
 observation has it (its `v_tgt` group), the teacher's groups around it. A run stopped during
 distillation redoes it on resume; afterwards `run.extra["distilled"]` skips it.
+
+`algo.dagger_rounds` > 0 adds DAgger rounds after Eq. 17's updates (Ross, Gordon and Bagnell
+2011; not in paper 000): the student walks `algo.dagger_frames` frames in its evaluation
+setting, the teacher labels the states it visits (the field dropped for the teacher, noise
+in its place for the student, as in Eq. 17), and `algo.dagger_updates` updates follow on
+batches of teacher states plus visited states, so the student learns to recover where its
+own errors take it, which the teacher's states never show.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from loco.loop.env_info import env_info
 from loco.loop.guards import check_losses_finite
 from loco.loop.metrics import CsvTable
 from loco.loop.run import Run, eval_env_config
-from loco.objectives.distill import DistillationLoss
+from loco.objectives.distill import DistillationLoss, without_field
 from loco.objectives.sac_vec import VectorSACLoss
 from loco.objectives.widen_inputs import added_groups
 
@@ -111,9 +118,56 @@ def load_teacher(source: str | Path, device: torch.device, batch_size: int | Non
     return teacher.to(device), buffer, groups
 
 
+def student_states(cfg: DictConfig, actor, frames: int, field_at: int, field_dim: int,
+                   seed: int) -> tuple[torch.Tensor, float]:
+    """`frames` observations the student visits acting (stochastically) in its evaluation
+    setting, the field's columns dropped (the teacher's view), and its mean episode length
+    in steps over the episodes that ended (the rollout's length where none did)."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    env_cfg = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
+    worlds = int(cfg.env.get("num_worlds") or 1)
+    if "num_worlds" in env_cfg:
+        env_cfg["num_worlds"] = worlds
+    env = make_env(env_cfg, seed=seed)
+    steps = -(-int(frames) // worlds)
+    with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+        td = env.rollout(steps, actor, break_when_any_done=False)
+    env.close()
+    obs = td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)]
+    ended = int(td["next", "done"].sum())
+    length = float(td.numel()) / ended if ended else float(steps)
+    return without_field(obs, field_at, field_dim), length
+
+
+def _distill_updates(loss: DistillationLoss, opt, sample, updates: int, run: Run,
+                     log: CsvTable, first: int, extra: dict) -> None:
+    """`updates` steps of Eq. 17 on `sample()` batches, logged every 50 and at the last."""
+    for i in range(int(updates)):
+        out = loss(sample())
+        check_losses_finite(out, run.frames, first + i)
+        opt.zero_grad(set_to_none=True)
+        (out["loss_distill_policy"] + out["loss_distill_critic"]).backward()
+        opt.step()
+        if i % 50 == 0 or i == int(updates) - 1:
+            log.append({"frames": run.frames, "update": first + i, **extra,
+                        **{k: float(v.detach()) for k, v in out.items()}})
+
+
+def _flat_states(batch: TensorDict) -> TensorDict:
+    """A replay batch's observations as [B, n] (segments: their valid steps only)."""
+    if "mask" in batch.keys():
+        batch = batch.reshape(-1)[batch["mask"].reshape(-1)]
+    obs = batch["observation"].reshape(-1, batch["observation"].shape[-1])
+    return TensorDict({"observation": obs}, batch_size=obs.shape[:1])
+
+
 def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
-            student_groups: dict[str, int]) -> None:
-    """Eq. 17 for `algo.distill_updates` updates; losses go to `distill.csv`."""
+            student_groups: dict[str, int], actor=None) -> None:
+    """Eq. 17 for `algo.distill_updates` updates, then `algo.dagger_rounds` DAgger rounds
+    with `actor` (the student's policy module) acting; losses go to `distill.csv`."""
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
     a = cfg.algo
     teacher, buffer, teacher_groups = load_teacher(a.teacher, run.device, a.distill_batch,
                                                    a.teacher_frames)
@@ -123,18 +177,27 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
              [p for p in student.qvalue_network_params.values(True, True)]
     opt = adam(params, a.distill_lr)
     log = CsvTable(run.dir / "distill.csv")
-    for update in range(int(a.distill_updates)):
-        batch = buffer.sample()
-        if "mask" in batch.keys():  # segments: keep the valid steps
-            batch = batch.reshape(-1)[batch["mask"].reshape(-1)]
-        out = loss(batch)
-        check_losses_finite(out, run.frames, update)
-        opt.zero_grad(set_to_none=True)
-        (out["loss_distill_policy"] + out["loss_distill_critic"]).backward()
-        opt.step()
-        if update % 50 == 0 or update == int(a.distill_updates) - 1:
-            log.append({"frames": run.frames, "update": update,
-                        **{k: float(v.detach()) for k, v in out.items()}})
+    rounds = int(a.get("dagger_rounds") or 0)
+    if rounds and actor is None:
+        raise ValueError("algo.dagger_rounds needs the student's policy module to act")
+    extra = {"round": 0, "student_episode_steps": float("nan")} if rounds else {}
+    _distill_updates(loss, opt, lambda: _flat_states(buffer.sample()), a.distill_updates,
+                     run, log, 0, extra)
+    visited = TensorDictReplayBuffer(
+        storage=LazyTensorStorage(max(1, rounds * int(a.get("dagger_frames") or 1)),
+                                  device=run.device), batch_size=int(a.distill_batch))
+    first = int(a.distill_updates)
+    for r in range(1, rounds + 1):
+        obs, length = student_states(cfg, actor, int(a.dagger_frames), field_at, field_dim,
+                                     seed=int(cfg.seed) + 5_000_011 * r)
+        visited.extend(TensorDict({"observation": obs.to(run.device)}, batch_size=obs.shape[:1]))
+
+        def sample():
+            return torch.cat([_flat_states(buffer.sample()), _flat_states(visited.sample())])
+
+        _distill_updates(loss, opt, sample, a.dagger_updates, run, log, first,
+                         {"round": r, "student_episode_steps": length})
+        first += int(a.dagger_updates)
     with torch.no_grad():  # targets start from the distilled critic
         student.target_qvalue_network_params.data.copy_(student.qvalue_network_params.data)
 
@@ -153,6 +216,6 @@ def train(cfg: DictConfig, run: Run) -> None:
         sac_vec.load_pretrained(cfg.algo.pretrained, modules, loss, groups)
         run.extra["distilled"] = True
     if not run.extra.get("distilled"):
-        distill(cfg, run, loss, groups)
+        distill(cfg, run, loss, groups, modules["actor"])
         run.extra["distilled"] = True
     sac_vec.fit(cfg, run, modules, loss)

@@ -89,3 +89,34 @@ def test_a_teacher_without_a_buffer_is_distilled_on_its_own_rollouts(tmp_path):
     assert log.loss_distill_policy.iloc[-1] < log.loss_distill_policy.iloc[0]
     first_layer = run.modules["actor"].module[0].module[0].inp[0].weight
     assert first_layer.shape[-1] == 341, "body state + target field + the clock"
+
+
+def test_dagger_rounds_label_the_states_the_student_visits(tmp_path):
+    """After Eq. 17, each DAgger round rolls the student out (the field dropped from the
+    states it visits, the teacher's view) and trains on teacher + visited states."""
+    import torch
+    from omegaconf import OmegaConf
+
+    from loco.algos.sac_vec_distill import student_states
+    from loco.envs import make_env
+
+    teacher_dir = tmp_path / "teacher"
+    train_in_process(make_cfg("+algo=sac_vec", "env=walk", *SMALL, "total_frames=100",
+                              "env.obs_exclude=[v_tgt]", "checkpoint.buffer=false"), teacher_dir)
+    student_dir = tmp_path / "student"
+    args = ("+algo=sac_vec_distill", *SMALL, "total_frames=100", f"algo.teacher={teacher_dir}",
+            "algo.teacher_frames=60", "algo.distill_updates=10", "algo.distill_batch=8",
+            "algo.dagger_rounds=2", "algo.dagger_frames=40", "algo.dagger_updates=51")
+    run = train_in_process(make_cfg(*args), student_dir)
+    log = pd.read_csv(student_dir / "distill.csv")
+    assert log["update"].tolist() == [0, 9, 10, 60, 61, 111]
+    assert log["round"].tolist() == [0, 0, 1, 1, 2, 2]
+    assert (log.student_episode_steps[log["round"] > 0] > 0).all()
+
+    cfg = make_cfg(*args)
+    obs, steps = student_states(cfg, run.modules["actor"], 40, 97, 242, seed=3)
+    assert obs.shape == (40, 97), "the teacher's view: the 242 field columns dropped"
+    env = make_env(OmegaConf.to_container(cfg.env, resolve=True), seed=3)
+    full = env.reset()["observation"]
+    assert full.shape[-1] == 339 and 0 < steps <= 40
+    assert torch.isfinite(obs).all()
