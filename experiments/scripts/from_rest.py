@@ -116,15 +116,17 @@ def main() -> None:
              "experiments/scripts/from_rest.py`). "
              f"Per start: episodes, past the target ({d:g} m forward), mean seconds, mean "
              "time to it, mean and largest |lateral offset| there, mean nearest approach "
-             "to the target, mean foot steps.", "",
+             "to the target and the episodes that came within 1 m of it (stopped there or "
+             "passed by), mean foot steps.", "",
              f"| start | episodes | past {d:g} m | mean s | t to {d:g} m (s) "
-             "| abs lateral there (m) | nearest to target (m) | foot steps |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| abs lateral there (m) | nearest to target (m) | within 1 m | foot steps |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for start, g in df.groupby("start", sort=False):
         lat = g.lateral_at_target.abs()
         lines.append(f"| {start} | {len(g)} | {int(g.past_target.sum())} | {g.seconds.mean():.2f} "
                      f"| {g.t_target_s.mean():.2f} | {lat.mean():.2f} (max {lat.max():.2f}) "
-                     f"| {g.nearest_target_m.mean():.2f} | {g.foot_steps.mean():.1f} |")
+                     f"| {g.nearest_target_m.mean():.2f} | {int((g.nearest_target_m <= 1).sum())} "
+                     f"| {g.foot_steps.mean():.1f} |")
     lines += ["", f"Pelvis paths: `{name}_paths.png`; per episode: `{name}.csv`."]
     try:  # paper 000 Fig. 8 on the keyframe episode
         imu = gait.imu_table({"keyframe": loaded["keyframe"]}).iloc[0]
