@@ -20,8 +20,8 @@ algo:
   noise_std: 0.1            # v ~ N(0, noise_std) in place of the field during distillation
   dagger_rounds: 0          # DAgger rounds after Eq. 17 (not in paper 000): the student acts
                             #   in its eval_env setting and the teacher labels its states
-  dagger_frames: 10000      # student frames per DAgger round (aggregated over the rounds)
-  dagger_updates: 5000      # updates per round; each batch: distill_batch teacher states +
-                            #   distill_batch visited states
+  dagger_frames: null       # student frames per DAgger round (kept over the rounds)
+  dagger_updates: null      # updates per round; each batch: a teacher batch (distill_batch
+                            #   states, or their segments' valid steps) + distill_batch visited
   actor: {hidden: 1024, depth: 4, activation: elu, layer_norm: true, residual: true}
   critic: {hidden: 1024, depth: 4, activation: relu, layer_norm: true, residual: true}

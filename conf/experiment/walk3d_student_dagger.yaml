@@ -7,8 +7,8 @@
 # python -m loco.train +experiment=walk3d_student_dagger   (20k + 4 x 5k distillation
 #   updates, 4 x 10k student frames, then 150k frames of training on)
 # Departs from the paper (beyond walk3d_student's departures): the DAgger rounds (Ross et
-# al. 2011); the student distilled on the teacher's states alone fell within ~3 s from rest
-# (1 of 10 past 5 m), off the states the teacher showed it.
+# al. 2011): distilled on the teacher's states alone, the student fell from rest off the
+# states the teacher showed it (experiments/README.md).
 defaults:
   - walk3d_student
   - _self_

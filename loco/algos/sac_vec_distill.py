@@ -73,7 +73,7 @@ def teacher_states(tcfg: DictConfig, payload: dict, actor, frames: int,
     env = make_env(env_cfg, seed=int(tcfg.seed) + 4_000_037, env_state=payload["env_state"])
     steps = -(-int(frames) // worlds)
     with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
-        td = env.rollout(steps, actor, break_when_any_done=False)
+        td = env.rollout(steps, actor, break_when_any_done=False, auto_cast_to_device=True)
     env.close()
     obs = td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)]
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(len(obs), device=device),
@@ -119,25 +119,35 @@ def load_teacher(source: str | Path, device: torch.device, batch_size: int | Non
 
 
 def student_states(cfg: DictConfig, actor, frames: int, field_at: int, field_dim: int,
-                   seed: int) -> tuple[torch.Tensor, float]:
-    """`frames` observations the student visits acting (stochastically) in its evaluation
-    setting, the field's columns dropped (the teacher's view), and its mean episode length
-    in steps over the episodes that ended (the rollout's length where none did)."""
+                   seed: int, env_state: dict | None = None) -> tuple[torch.Tensor, float]:
+    """`frames` observations the student visits acting (stochastically, on its real
+    observation, as it will act) in its evaluation setting, the field's columns dropped (the
+    teacher's view; Eq. 17 then puts noise in their place), and the mean length in steps of
+    the episodes that ended (the rollout's length where none did)."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     env_cfg = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
     worlds = int(cfg.env.get("num_worlds") or 1)
     if "num_worlds" in env_cfg:
         env_cfg["num_worlds"] = worlds
-    env = make_env(env_cfg, seed=seed)
+    env = make_env(env_cfg, seed=seed, env_state=env_state)
     steps = -(-int(frames) // worlds)
     with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
-        td = env.rollout(steps, actor, break_when_any_done=False)
+        td = env.rollout(steps, actor, break_when_any_done=False, auto_cast_to_device=True)
     env.close()
     obs = td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)]
-    ended = int(td["next", "done"].sum())
-    length = float(td.numel()) / ended if ended else float(steps)
-    return without_field(obs, field_at, field_dim), length
+    return without_field(obs.cpu(), field_at, field_dim), _ended_length(td, steps)
+
+
+def _ended_length(td: TensorDict, steps: int) -> float:
+    """Mean length of the episodes that ended in a rollout [(worlds,) steps]; `steps` where
+    none did."""
+    done = td["next", "done"].reshape(-1, steps).cpu()
+    lengths = []
+    for row in done:
+        ends = torch.nonzero(row).flatten()
+        lengths += torch.diff(ends, prepend=torch.tensor([-1])).tolist()
+    return float(sum(lengths)) / len(lengths) if lengths else float(steps)
 
 
 def _distill_updates(loss: DistillationLoss, opt, sample, updates: int, run: Run,
@@ -176,10 +186,14 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
     params = [p for p in student.actor_network_params.values(True, True)] + \
              [p for p in student.qvalue_network_params.values(True, True)]
     opt = adam(params, a.distill_lr)
+    (run.dir / "distill.csv").unlink(missing_ok=True)  # a redone distillation starts over
     log = CsvTable(run.dir / "distill.csv")
     rounds = int(a.get("dagger_rounds") or 0)
     if rounds and actor is None:
         raise ValueError("algo.dagger_rounds needs the student's policy module to act")
+    if rounds and not (a.get("dagger_frames") and a.get("dagger_updates")):
+        raise ValueError(f"algo.dagger_rounds={rounds} needs algo.dagger_frames and "
+                         "algo.dagger_updates (student frames and updates per round)")
     extra = {"round": 0, "student_episode_steps": float("nan")} if rounds else {}
     _distill_updates(loss, opt, lambda: _flat_states(buffer.sample()), a.distill_updates,
                      run, log, 0, extra)
@@ -189,7 +203,8 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
     first = int(a.distill_updates)
     for r in range(1, rounds + 1):
         obs, length = student_states(cfg, actor, int(a.dagger_frames), field_at, field_dim,
-                                     seed=int(cfg.seed) + 5_000_011 * r)
+                                     seed=int(cfg.seed) + 5_000_011 * r,
+                                     env_state=run.env_state or None)
         visited.extend(TensorDict({"observation": obs.to(run.device)}, batch_size=obs.shape[:1]))
 
         def sample():

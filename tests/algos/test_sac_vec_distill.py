@@ -91,32 +91,67 @@ def test_a_teacher_without_a_buffer_is_distilled_on_its_own_rollouts(tmp_path):
     assert first_layer.shape[-1] == 341, "body state + target field + the clock"
 
 
-def test_dagger_rounds_label_the_states_the_student_visits(tmp_path):
-    """After Eq. 17, each DAgger round rolls the student out (the field dropped from the
-    states it visits, the teacher's view) and trains on teacher + visited states."""
+def test_dagger_rounds_label_the_states_the_student_visits(tmp_path, monkeypatch):
+    """After Eq. 17, each DAgger round rolls the trained student out (its real observation,
+    the field's columns dropped from the states it keeps: the teacher's view) and the next
+    updates train on a teacher batch plus a batch of the states it visited."""
     import torch
-    from omegaconf import OmegaConf
 
-    from loco.algos.sac_vec_distill import student_states
+    from loco.algos import sac_vec_distill as sd
     from loco.envs import make_env
+    from loco.loop.env_info import env_info
+    from loco.objectives.distill import DistillationLoss
 
     teacher_dir = tmp_path / "teacher"
     train_in_process(make_cfg("+algo=sac_vec", "env=walk", *SMALL, "total_frames=100",
                               "env.obs_exclude=[v_tgt]", "checkpoint.buffer=false"), teacher_dir)
-    student_dir = tmp_path / "student"
+    batches, visits = [], []
+    forward, rollout = DistillationLoss.forward, sd.student_states
+
+    def record_batch(self, batch):
+        batches.append(batch["observation"].clone())
+        return forward(self, batch)
+
+    def record_visit(cfg, actor, *args, **kwargs):
+        obs, steps = rollout(cfg, actor, *args, **kwargs)
+        visits.append((actor, obs.clone(), steps))
+        return obs, steps
+
+    monkeypatch.setattr(DistillationLoss, "forward", record_batch)
+    monkeypatch.setattr(sd, "student_states", record_visit)
     args = ("+algo=sac_vec_distill", *SMALL, "total_frames=100", f"algo.teacher={teacher_dir}",
             "algo.teacher_frames=60", "algo.distill_updates=10", "algo.distill_batch=8",
             "algo.dagger_rounds=2", "algo.dagger_frames=40", "algo.dagger_updates=51")
-    run = train_in_process(make_cfg(*args), student_dir)
-    log = pd.read_csv(student_dir / "distill.csv")
+    run = train_in_process(make_cfg(*args), tmp_path / "student")
+    log = pd.read_csv(tmp_path / "student" / "distill.csv")
     assert log["update"].tolist() == [0, 9, 10, 60, 61, 111]
     assert log["round"].tolist() == [0, 0, 1, 1, 2, 2]
-    assert (log.student_episode_steps[log["round"] > 0] > 0).all()
+    assert [len(b) for b in batches] == [8] * 10 + [16] * 102
 
-    cfg = make_cfg(*args)
-    obs, steps = student_states(cfg, run.modules["actor"], 40, 97, 242, seed=3)
-    assert obs.shape == (40, 97), "the teacher's view: the 242 field columns dropped"
-    env = make_env(OmegaConf.to_container(cfg.env, resolve=True), seed=3)
-    full = env.reset()["observation"]
-    assert full.shape[-1] == 339 and 0 < steps <= 40
-    assert torch.isfinite(obs).all()
+    env = make_env(make_cfg(*args).env)
+    groups = env_info(env)["obs_groups"]
+    env.close()
+    teacher_cols = sum(groups.values()) - groups["v_tgt"]
+    assert len(visits) == 2
+    for actor, obs, steps in visits:
+        assert actor is run.modules["actor"], "the student acts, as it is being trained"
+        assert {p.data_ptr() for p in actor.parameters()} == {
+            p.data_ptr() for p in run.modules["loss"].actor_network_params.values(True, True)}
+        assert obs.shape == (40, teacher_cols) and torch.isfinite(obs).all()
+        assert 0 < steps <= 40
+    seen = torch.cat([v[1] for v in visits])
+    for b in (batches[10], batches[-1]):  # the second half: rows the student visited
+        assert all((row == seen).all(-1).any() for row in b[8:])
+    assert not all((row == seen).all(-1).any() for row in batches[0])
+
+
+def test_dagger_episode_length_counts_only_the_episodes_that_ended():
+    import torch
+    from tensordict import TensorDict
+
+    from loco.algos.sac_vec_distill import _ended_length
+
+    done = torch.tensor([[0, 1, 0, 0, 1, 0], [0, 0, 0, 0, 0, 0]], dtype=torch.bool)
+    td = TensorDict({"next": {"done": done.unsqueeze(-1)}}, batch_size=[2, 6])
+    assert _ended_length(td, 6) == (2 + 3) / 2
+    assert _ended_length(td[1], 6) == 6.0
