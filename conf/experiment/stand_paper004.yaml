@@ -8,8 +8,8 @@
 #   2 cores, ~3 h on one)
 # Committed figures: from scratch, seeds 0 / 1 / 2: 4.98 / 4.47 / 5.00 s mean over the 35
 # milestone episodes of refine3 (seed 0 as one process: 4.99 s); over 200 fresh episodes
-# 4.96 / 4.76 / 4.93 s; without the LayerNorm (the chain of runs behind the earlier agent) 4.21 s and 4.00 s, its seeds 1 and
-# 2 2.85 and 2.78 s.
+# 4.96 / 4.76 / 4.93 s; without the LayerNorm (the chain of runs behind the earlier agent)
+# 4.21 s and 4.00 s, its seeds 1 and 2 2.85 and 2.78 s.
 defaults:
   - /algo: ddpg_coord_td3
   - _self_
