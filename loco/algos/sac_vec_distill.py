@@ -59,23 +59,33 @@ def field_slot(teacher: dict[str, int], student: dict[str, int]) -> tuple[int, i
     return at, width
 
 
-def teacher_states(tcfg: DictConfig, payload: dict, actor, frames: int,
-                   batch_size: int, device: torch.device):
-    """A replay buffer of `frames` observations from the teacher's own stochastic rollouts,
-    its worlds reset as they end, in its evaluation setting (config `eval_env`)."""
-    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+def eval_rollout(cfg: DictConfig, actor, frames: int, seed: int,
+                 env_state: dict | None = None) -> tuple[torch.Tensor, TensorDict, int]:
+    """`frames` observations [frames, n] of `actor`'s stochastic rollouts in `cfg`'s
+    evaluation setting (config `eval_env`) on its `num_worlds` worlds, reset as they end;
+    also the rollout itself and its steps per world."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    env_cfg = eval_env_config(OmegaConf.to_container(tcfg.env, resolve=True), tcfg)
-    worlds = int(tcfg.env.get("num_worlds") or 1)
+    env_cfg = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
+    worlds = int(cfg.env.get("num_worlds") or 1)
     if "num_worlds" in env_cfg:
         env_cfg["num_worlds"] = worlds
-    env = make_env(env_cfg, seed=int(tcfg.seed) + 4_000_037, env_state=payload["env_state"])
+    env = make_env(env_cfg, seed=seed, env_state=env_state)
     steps = -(-int(frames) // worlds)
     with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
         td = env.rollout(steps, actor, break_when_any_done=False, auto_cast_to_device=True)
     env.close()
-    obs = td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)]
+    return td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)], td, steps
+
+
+def teacher_states(tcfg: DictConfig, payload: dict, actor, frames: int,
+                   batch_size: int, device: torch.device):
+    """A replay buffer of `frames` observations from the teacher's own stochastic rollouts
+    in its evaluation setting."""
+    from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+
+    obs, _, _ = eval_rollout(tcfg, actor, frames, int(tcfg.seed) + 4_000_037,
+                             payload["env_state"])
     buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(len(obs), device=device),
                                     batch_size=int(batch_size))
     buffer.extend(TensorDict({"observation": obs}, batch_size=obs.shape[:1]))
@@ -124,18 +134,7 @@ def student_states(cfg: DictConfig, actor, frames: int, field_at: int, field_dim
     observation, as it will act) in its evaluation setting, the field's columns dropped (the
     teacher's view; Eq. 17 then puts noise in their place), and the mean length in steps of
     the episodes that ended (the rollout's length where none did)."""
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
-
-    env_cfg = eval_env_config(OmegaConf.to_container(cfg.env, resolve=True), cfg)
-    worlds = int(cfg.env.get("num_worlds") or 1)
-    if "num_worlds" in env_cfg:
-        env_cfg["num_worlds"] = worlds
-    env = make_env(env_cfg, seed=seed, env_state=env_state)
-    steps = -(-int(frames) // worlds)
-    with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
-        td = env.rollout(steps, actor, break_when_any_done=False, auto_cast_to_device=True)
-    env.close()
-    obs = td["observation"].reshape(-1, td["observation"].shape[-1])[: int(frames)]
+    obs, td, steps = eval_rollout(cfg, actor, frames, seed, env_state)
     return without_field(obs.cpu(), field_at, field_dim), _ended_length(td, steps)
 
 
@@ -173,7 +172,7 @@ def _flat_states(batch: TensorDict) -> TensorDict:
 
 
 def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
-            student_groups: dict[str, int], actor=None) -> None:
+            student_groups: dict[str, int], actor: torch.nn.Module) -> None:
     """Eq. 17 for `algo.distill_updates` updates, then `algo.dagger_rounds` DAgger rounds
     with `actor` (the student's policy module) acting; losses go to `distill.csv`."""
     from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
@@ -189,17 +188,16 @@ def distill(cfg: DictConfig, run: Run, student: VectorSACLoss,
     (run.dir / "distill.csv").unlink(missing_ok=True)  # a redone distillation starts over
     log = CsvTable(run.dir / "distill.csv")
     rounds = int(a.get("dagger_rounds") or 0)
-    if rounds and actor is None:
-        raise ValueError("algo.dagger_rounds needs the student's policy module to act")
     if rounds and not (a.get("dagger_frames") and a.get("dagger_updates")):
         raise ValueError(f"algo.dagger_rounds={rounds} needs algo.dagger_frames and "
                          "algo.dagger_updates (student frames and updates per round)")
     extra = {"round": 0, "student_episode_steps": float("nan")} if rounds else {}
     _distill_updates(loss, opt, lambda: _flat_states(buffer.sample()), a.distill_updates,
                      run, log, 0, extra)
-    visited = TensorDictReplayBuffer(
-        storage=LazyTensorStorage(max(1, rounds * int(a.get("dagger_frames") or 1)),
-                                  device=run.device), batch_size=int(a.distill_batch))
+    if rounds:
+        visited = TensorDictReplayBuffer(
+            storage=LazyTensorStorage(rounds * int(a.dagger_frames), device=run.device),
+            batch_size=int(a.distill_batch))
     first = int(a.distill_updates)
     for r in range(1, rounds + 1):
         obs, length = student_states(cfg, actor, int(a.dagger_frames), field_at, field_dim,
